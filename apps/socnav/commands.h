@@ -1,0 +1,32 @@
+#pragma once
+// Shared pieces of the `socnav` subcommands. Each cmd_*.cc adds its subcommands to the root app
+// and, in the subcommand's callback, stores what to run in `*run`; main() runs it and turns
+// socnav::Error into one line on stderr and exit status 2.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "envs/config.h"
+
+namespace socnav::cli {
+
+using Runner = std::function<int()>;
+
+// `--config FILE` and trailing `key.sub=value` overrides for the world config.
+struct ConfigArgs {
+  std::string config_path;
+  std::vector<std::string> overrides;
+  SocnavConfig Load() const { return LoadConfig<SocnavConfig>(config_path, overrides); }
+};
+void AddConfigArgs(CLI::App* cmd, ConfigArgs* args);
+
+// Parses "X,Y" into two numbers; UsageError naming the option otherwise.
+void ParsePoint(const std::string& option, const std::string& text, double* x, double* y);
+
+void AddMapsCommands(CLI::App& root, Runner* run);
+void AddPlanCommand(CLI::App& root, Runner* run);
+void AddBenchCommands(CLI::App& root, Runner* run);
+
+}  // namespace socnav::cli

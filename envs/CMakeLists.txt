@@ -1,0 +1,15 @@
+# envs: the world model -- maps, planning on grids, robot, crowds, sensing, the batched env.
+add_library(socnav_envs
+  grid.cc
+  grid_ops.cc
+  map_loaders.cc
+  floorplan.cc
+  scenes.cc
+  astar.cc
+  episode.cc
+  robot.cc
+  obstacles.cc
+  orca.cc
+  sensor.cc
+)
+target_link_libraries(socnav_envs PUBLIC socnav_core Eigen3::Eigen OpenMP::OpenMP_CXX)

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs every Debian package socnav needs (only those missing), then configures and builds
+# into build/. Idempotent and quiet when everything is already in place.
+#   scripts/setup.sh [release|debug|asan]     (default: release)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+preset="${1:-release}"
+
+packages=(
+  build-essential cmake pkg-config git
+  libeigen3-dev libomp-dev
+  libtorch-dev libopenblas0-pthread
+  libhdf5-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libpng-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}" >&2
+  sudo_cmd=(); [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo_cmd[@]}" apt-get update -qq >/dev/null
+  "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# Configure once, then build; the log is shown only when something fails.
+dir=build; [ "$preset" = release ] || dir="build-$preset"
+mkdir -p "$dir"
+log="$dir/setup.log"
+if [ ! -f "$dir/CMakeCache.txt" ]; then
+  cmake --preset "$preset" >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
+fi
+cmake --build --preset "$preset" -j "$(nproc)" >"$log" 2>&1 || { grep -E -A5 "error|Error" "$log" | head -80 >&2; exit 1; }
