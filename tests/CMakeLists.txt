@@ -37,3 +37,12 @@ socnav_module_tests(cli socnav_engine)
 if(TARGET test_cli)
   add_dependencies(test_cli socnav)
 endif()
+
+# Google Benchmark kernels (not run by ctest): build/tests/bench_kernels --benchmark_filter=...
+find_package(benchmark REQUIRED)
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cc)
+if(bench_sources)
+  add_executable(bench_kernels ${bench_sources})
+  target_link_libraries(bench_kernels PRIVATE socnav_engine benchmark::benchmark_main)
+  target_compile_definitions(bench_kernels PRIVATE SOCNAV_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+endif()

@@ -4,5 +4,6 @@ add_executable(socnav
   cmd_maps.cc
   cmd_plan.cc
   cmd_bench.cc
+  cmd_crowd.cc
 )
 target_link_libraries(socnav PRIVATE socnav_engine CLI11::CLI11)

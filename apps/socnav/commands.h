@@ -28,5 +28,6 @@ void ParsePoint(const std::string& option, const std::string& text, double* x, d
 void AddMapsCommands(CLI::App& root, Runner* run);
 void AddPlanCommand(CLI::App& root, Runner* run);
 void AddBenchCommands(CLI::App& root, Runner* run);
+void AddCrowdCommand(CLI::App& root, Runner* run);
 
 }  // namespace socnav::cli

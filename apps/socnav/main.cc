@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   cli::AddMapsCommands(app, &run);
   cli::AddPlanCommand(app, &run);
   cli::AddBenchCommands(app, &run);
+  cli::AddCrowdCommand(app, &run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

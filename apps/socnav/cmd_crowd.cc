@@ -1,0 +1,2 @@
+#include "apps/socnav/commands.h"
+namespace socnav::cli { void AddCrowdCommand(CLI::App&, Runner*) {} }
