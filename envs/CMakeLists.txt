@@ -11,5 +11,6 @@ add_library(socnav_envs
   obstacles.cc
   orca.cc
   sensor.cc
+  rewards.cc
 )
 target_link_libraries(socnav_envs PUBLIC socnav_core Eigen3::Eigen OpenMP::OpenMP_CXX)

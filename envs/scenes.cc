@@ -1,1 +1,63 @@
-// placeholder: being written
+#include "envs/scenes.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include "core/config.h"
+#include "core/error.h"
+#include "core/files.h"
+
+namespace socnav {
+
+const std::vector<std::string>& SceneSet::Split(const std::string& split) const {
+  if (split == "train") return train;
+  if (split == "val" || split == "validation") return val;
+  if (split == "test") return test;
+  throw ConfigError("scene split '" + split + "' is not one of: train, val, test");
+}
+
+SceneSet LoadSceneSet(const std::filesystem::path& path) {
+  const std::string p = path.string();
+  YAML::Node root;
+  try {
+    root = YAML::Load(ReadFile(path));
+  } catch (const YAML::Exception& e) {
+    throw InputError(p, "invalid YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw InputError(p, "a scene set must be a map with 'name' and 'splits'");
+  for (const auto& kv : root) {
+    const std::string k = kv.first.as<std::string>();
+    if (k != "name" && k != "splits") {
+      const std::string near = NearestKey(k, {"name", "splits"});
+      throw InputError(p, "unknown key '" + k + "'" + (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+    }
+  }
+  if (!root["name"] || !root["name"].IsScalar()) throw InputError(p, "missing field 'name'");
+  if (!root["splits"] || !root["splits"].IsMap()) throw InputError(p, "missing field 'splits' (a map of split -> list of maps)");
+  SceneSet set;
+  set.name = root["name"].as<std::string>();
+  for (const auto& kv : root["splits"]) {
+    const std::string split = kv.first.as<std::string>();
+    std::vector<std::string>* out = nullptr;
+    if (split == "train") out = &set.train;
+    else if (split == "val") out = &set.val;
+    else if (split == "test") out = &set.test;
+    else throw InputError(p, "split '" + split + "' is not one of: train, val, test");
+    if (!kv.second.IsSequence()) throw InputError(p, "split '" + split + "' must be a list of maps");
+    for (const auto& m : kv.second) {
+      if (!m.IsScalar() || m.Scalar().empty()) throw InputError(p, "split '" + split + "' has an entry that is not a map name");
+      out->push_back(m.as<std::string>());
+    }
+  }
+  if (set.train.empty() && set.val.empty() && set.test.empty()) throw InputError(p, "no scenes in any split");
+  return set;
+}
+
+std::filesystem::path ResolveSceneSetPath(const std::string& spec) {
+  const std::filesystem::path as_path(spec);
+  if (std::filesystem::exists(as_path)) return as_path;
+  const auto builtin = std::filesystem::path(SOCNAV_SOURCE_DIR) / "configs" / "scenes" / (spec + ".yaml");
+  if (spec.find('/') == std::string::npos && std::filesystem::exists(builtin)) return builtin;
+  throw InputError(spec, "no such scene-set file (nor configs/scenes/" + spec + ".yaml)");
+}
+
+}  // namespace socnav

@@ -1,0 +1,41 @@
+#include "envs/rewards.h"
+
+#include <cmath>
+
+namespace socnav {
+
+RewardTerms ComputeReward(const RewardConfig& c, const RobotConfig& robot,
+                          double ped_collision_radius_m, const RewardInputs& in) {
+  RewardTerms t;
+  // Terminal events and wall contact replace the dense terms of the step.
+  if (in.reached_goal) {
+    t.goal = c.goal;
+  } else if (in.ped_collision) {
+    t.ped_collision = c.ped_collision;
+  } else if (in.wall_contact) {
+    t.wall_contact = c.wall_contact;
+  } else {
+    const bool baseline = c.preset == "rl_baseline";
+    if (in.waypoint_reached) t.waypoint_reached = c.waypoint_reached;
+    t.waypoint_distance = c.waypoint_distance * (in.waypoint_dist_prev_m - in.waypoint_dist_now_m) /
+                          (robot.max_speed_mps * robot.dt_s);
+    if (!baseline) {
+      if (c.orientation_mode == "difference") {
+        t.orientation = c.orientation *
+                        (std::abs(in.waypoint_bearing_prev) - std::abs(in.waypoint_bearing_now)) /
+                        (robot.max_turn_rps * robot.dt_s);
+      } else {
+        t.orientation = -c.orientation * std::abs(in.waypoint_bearing_now) / M_PI;
+      }
+      const double r = c.ped_avoidance_radius_m;
+      if (in.nearest_visible_ped_m <= r && r > ped_collision_radius_m)
+        t.ped_avoidance = -c.ped_avoidance * (r - in.nearest_visible_ped_m) / (r - ped_collision_radius_m);
+    }
+    t.timestep = c.timestep;
+  }
+  t.total = t.goal + t.ped_collision + t.wall_contact + t.waypoint_reached + t.waypoint_distance +
+            t.orientation + t.ped_avoidance + t.timestep;
+  return t;
+}
+
+}  // namespace socnav

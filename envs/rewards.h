@@ -1,0 +1,71 @@
+#pragma once
+// The RRL reward (protocol.md, "Rewards"), one term per config entry. A pure function of what
+// happened in a step, so each term is testable by hand.
+#include <limits>
+#include <string>
+
+#include "core/config.h"
+#include "envs/config.h"
+
+namespace socnav {
+
+struct RewardConfig {
+  // "rrl": every term below; "rl_baseline": the paper's RL baseline, the same reward without
+  // the orientation and pedestrian-avoidance terms (their weights are ignored).
+  std::string preset = "rrl";
+  double goal = 20.0;                 // terminal
+  double ped_collision = -20.0;       // terminal
+  double wall_contact = -10.0;        // replaces the dense terms of that step
+  double waypoint_reached = 0.8;
+  double waypoint_radius_m = 0.1;     // a waypoint counts as reached within this distance
+  int waypoint_lookahead = 3;         // ... if it is one of the next this many
+  double waypoint_distance = 0.3;     // * (d_prev - d_now) / (v_max dt)
+  // "difference": 0.3 (|a_prev| - |a_now|) / (w_max dt) (the paper's difference);
+  // "absolute": -0.3 |a_now| / pi (the paper code's penalty).
+  std::string orientation_mode = "difference";
+  double orientation = 0.3;
+  double ped_avoidance = 1.0;         // * -(r - d) / (r - ped_collision_radius) when d <= r
+  double ped_avoidance_radius_m = 1.0;
+  double timestep = -0.001;
+  template <class V> void Visit(V& v) {
+    v.Field("preset", preset, OneOf{{"rrl", "rl_baseline"}});
+    v.Field("goal", goal);
+    v.Field("ped_collision", ped_collision);
+    v.Field("wall_contact", wall_contact);
+    v.Field("waypoint_reached", waypoint_reached);
+    v.Field("waypoint_radius_m", waypoint_radius_m, Range{0.0, 10.0});
+    v.Field("waypoint_lookahead", waypoint_lookahead, Range{1, 100});
+    v.Field("waypoint_distance", waypoint_distance);
+    v.Field("orientation_mode", orientation_mode, OneOf{{"difference", "absolute"}});
+    v.Field("orientation", orientation);
+    v.Field("ped_avoidance", ped_avoidance);
+    v.Field("ped_avoidance_radius_m", ped_avoidance_radius_m, Range{0.0, 10.0});
+    v.Field("timestep", timestep);
+  }
+};
+
+// What happened in one step, measured by the env.
+struct RewardInputs {
+  bool reached_goal = false;
+  bool ped_collision = false;
+  bool wall_contact = false;
+  bool waypoint_reached = false;  // a waypoint among the lookahead was reached (and dropped)
+  // Distance and |bearing| to the next waypoint from the previous and the current pose, both
+  // measured to the waypoint that is next after this step's bookkeeping.
+  double waypoint_dist_prev_m = 0, waypoint_dist_now_m = 0;
+  double waypoint_bearing_prev = 0, waypoint_bearing_now = 0;
+  double nearest_visible_ped_m = std::numeric_limits<double>::infinity();
+};
+
+struct RewardTerms {
+  double goal = 0, ped_collision = 0, wall_contact = 0, waypoint_reached = 0;
+  double waypoint_distance = 0, orientation = 0, ped_avoidance = 0, timestep = 0;
+  double total = 0;
+};
+
+// `ped_collision_radius_m` is the episode's collision distance (0.3 m), the zero of the
+// avoidance ramp's normaliser.
+RewardTerms ComputeReward(const RewardConfig& config, const RobotConfig& robot,
+                          double ped_collision_radius_m, const RewardInputs& in);
+
+}  // namespace socnav

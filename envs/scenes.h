@@ -1,0 +1,27 @@
+#pragma once
+// Scene sets: named lists of maps with split labels, read from YAML:
+//
+//   name: igibson
+//   splits:
+//     train: [Merom_0, Beechwood_0, ...]   # any map spec LoadMap accepts
+//     val:   [Pomaria_1, Benevolence_1]
+//     test:  [Beechwood_1, ...]
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace socnav {
+
+struct SceneSet {
+  std::string name;
+  std::vector<std::string> train, val, test;
+  // The maps of one split ("train", "val"/"validation", "test"); ConfigError for another name.
+  const std::vector<std::string>& Split(const std::string& split) const;
+};
+
+SceneSet LoadSceneSet(const std::filesystem::path& path);
+
+// `spec` is either a YAML file or the name of one in configs/scenes/ ("igibson", "proc").
+std::filesystem::path ResolveSceneSetPath(const std::string& spec);
+
+}  // namespace socnav
