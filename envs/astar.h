@@ -9,6 +9,7 @@
 // path never squeezes between two blocked cells touching at a corner); one blocked side is allowed,
 // since the planning map is already inflated.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "envs/grid.h"
@@ -38,10 +39,10 @@ Connectivity ParseConnectivity(const std::string& text);
 
 struct GridPath {
   bool found = false;
-  double cost = 0;                 // accumulated cost in cells (== length when all costs are 1)
-  double length_cells = 0;         // geometric length along the cell path
-  std::vector<int32_t> cells;      // cell indices, start first, goal last
-  int64_t expansions = 0;          // cells taken off the open list
+  double cost = 0;             // accumulated cost in cells (== length when all costs are 1)
+  double length_cells = 0;     // geometric length along the cell path
+  std::vector<int32_t> cells;  // cell indices, start first, goal last
+  int64_t expansions = 0;      // cells taken off the open list
 };
 
 class AStarPlanner {
@@ -89,7 +90,7 @@ struct Waypoint {
 std::vector<Waypoint> PathWaypoints(const OccupancyGrid& grid, const GridPath& path,
                                     double spacing_m, Waypoint goal);
 // Same, into a caller-owned vector (cleared first; its capacity is reused).
-void PathWaypoints(const OccupancyGrid& grid, const GridPath& path, double spacing_m,
-                   Waypoint goal, std::vector<Waypoint>* out);
+void PathWaypoints(const OccupancyGrid& grid, const GridPath& path, double spacing_m, Waypoint goal,
+                   std::vector<Waypoint>* out);
 
 }  // namespace socnav
