@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(socnav LANGUAGES CXX)
+project(socnav LANGUAGES C CXX)
 
 # Layers, each a library; dependencies point one way:
 #   core <- envs <- engine <- learner <- apps/socnav.  Only learner/ includes torch.

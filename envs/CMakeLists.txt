@@ -6,11 +6,14 @@ add_library(socnav_envs
   floorplan.cc
   scenes.cc
   astar.cc
+  global_planner.cc
   episode.cc
   robot.cc
   obstacles.cc
   orca.cc
   sensor.cc
   rewards.cc
+  crowd.cc
+  batch_env.cc
 )
 target_link_libraries(socnav_envs PUBLIC socnav_core Eigen3::Eigen OpenMP::OpenMP_CXX)

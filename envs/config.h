@@ -29,13 +29,17 @@ struct EpisodeConfig {
   double min_path_m = 5.0;   // geodesic start-goal distance, sampled uniformly in range
   double max_path_m = 15.0;
   int max_steps = 500;
-  double goal_radius_m = 0.3;
+  double goal_radius_m = 0.3;       // success: the robot within this of the true goal
+  double collision_radius_m = 0.3;  // failure: a pedestrian centre closer than this
+  double psv_radius_m = 0.5;        // personal-space violation: a pedestrian within this
   int max_sample_tries = 10000;
   template <class V> void Visit(V& v) {
     v.Field("min_path_m", min_path_m, Range{0.0, 1000.0});
     v.Field("max_path_m", max_path_m, Range{0.0, 1000.0});
     v.Field("max_steps", max_steps, Range{1, 1e7});
     v.Field("goal_radius_m", goal_radius_m, Range{0.0, 10.0});
+    v.Field("collision_radius_m", collision_radius_m, Range{0.0, 10.0});
+    v.Field("psv_radius_m", psv_radius_m, Range{0.0, 10.0});
     v.Field("max_sample_tries", max_sample_tries, Range{1, 1e9});
   }
 };

@@ -5,5 +5,10 @@ add_executable(socnav
   cmd_plan.cc
   cmd_bench.cc
   cmd_crowd.cc
+  cmd_rollout.cc
+  cmd_eval.cc
+  cmd_render_episode.cc
+  cmd_bench_env.cc
+  cmd_bench_dwa.cc
 )
 target_link_libraries(socnav PRIVATE socnav_engine CLI11::CLI11)

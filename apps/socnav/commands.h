@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/config.h"
+#include "envs/batch_env.h"
 
 namespace socnav::cli {
 
@@ -18,7 +18,7 @@ using Runner = std::function<int()>;
 struct ConfigArgs {
   std::string config_path;
   std::vector<std::string> overrides;
-  SocnavConfig Load() const { return LoadConfig<SocnavConfig>(config_path, overrides); }
+  WorldConfig Load() const { return LoadConfig<WorldConfig>(config_path, overrides); }
 };
 void AddConfigArgs(CLI::App* cmd, ConfigArgs* args);
 
@@ -29,5 +29,10 @@ void AddMapsCommands(CLI::App& root, Runner* run);
 void AddPlanCommand(CLI::App& root, Runner* run);
 void AddBenchCommands(CLI::App& root, Runner* run);
 void AddCrowdCommand(CLI::App& root, Runner* run);
+void AddRolloutCommand(CLI::App& root, Runner* run);
+void AddEvalCommand(CLI::App& root, Runner* run);
+void AddRenderEpisodeCommand(CLI::App& root, Runner* run);
+void AddBenchEnvCommand(CLI::App* bench, Runner* run);
+void AddBenchDwaCommand(CLI::App* bench, Runner* run);
 
 }  // namespace socnav::cli

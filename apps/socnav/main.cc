@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
   cli::AddPlanCommand(app, &run);
   cli::AddBenchCommands(app, &run);
   cli::AddCrowdCommand(app, &run);
+  cli::AddRolloutCommand(app, &run);
+  cli::AddEvalCommand(app, &run);
+  cli::AddRenderEpisodeCommand(app, &run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,68 @@
+#include "engine/policies.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/rng.h"
+
+namespace socnav {
+
+TrivialPolicy ParseTrivialPolicy(const std::string& name) {
+  if (name == "random") return TrivialPolicy::kRandom;
+  if (name == "straight") return TrivialPolicy::kStraight;
+  throw UsageError("policy '" + name + "' is not one of: random, straight");
+}
+
+void StraightAction(const float* obs, float* action) {
+  // Bearing of the next waypoint, radians (the observation stores bearing / pi).
+  const float bearing = obs[kObsWaypointOffset + 1] * float(M_PI);
+  action[1] = std::clamp(2.0f * bearing, -1.0f, 1.0f);
+  action[0] = std::max(0.0f, std::cos(bearing));  // slow down while turning, never reverse
+}
+
+void ActTrivial(TrivialPolicy policy, BatchEnv& env, uint64_t seed, int64_t step) {
+  float* a = env.actions();
+  for (int e = 0; e < env.num_envs(); ++e) {
+    if (policy == TrivialPolicy::kRandom) {
+      Rng rng(seed, uint64_t(e), uint64_t(step), 0xac7);
+      a[2 * e] = float(rng.Uniform(-1, 1));
+      a[2 * e + 1] = float(rng.Uniform(-1, 1));
+    } else {
+      StraightAction(env.vector_obs() + size_t(e) * kVectorObsSize, a + 2 * e);
+    }
+  }
+}
+
+}  // namespace socnav
+
+// The factory for every local planner name (engine/local_policy.h).
+#include "engine/dwa.h"
+#include "engine/local_policy.h"
+
+namespace socnav {
+namespace {
+
+class TrivialLocalPolicy : public LocalPolicy {
+ public:
+  TrivialLocalPolicy(TrivialPolicy p, std::string name, uint64_t seed) : p_(p), name_(std::move(name)), seed_(seed) {}
+  void Act(BatchEnv& env, int64_t step) override { ActTrivial(p_, env, seed_, step); }
+  std::string name() const override { return name_; }
+
+ private:
+  TrivialPolicy p_;
+  std::string name_;
+  uint64_t seed_;
+};
+
+}  // namespace
+
+std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const WorldConfig& config,
+                                             uint64_t seed) {
+  if (spec == "random" || spec == "straight")
+    return std::make_unique<TrivialLocalPolicy>(ParseTrivialPolicy(spec), spec, seed);
+  if (spec == "dwa") return MakeDwaPolicy(DwaConfig{}, config);
+  throw UsageError("local planner '" + spec + "' is not one of: random, straight, dwa");
+}
+
+}  // namespace socnav

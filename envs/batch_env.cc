@@ -1,0 +1,349 @@
+#include "envs/batch_env.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <exception>
+
+#include "core/error.h"
+#include "envs/map_loaders.h"
+#include "envs/scenes.h"
+
+namespace socnav {
+namespace {
+
+// Stream purposes under an episode key (see core/rng.h).
+constexpr uint64_t kScheduleStream = 0x5c4e;
+constexpr uint64_t kCrowdStream = 0xc0d;
+
+double Dist(double ax, double ay, double bx, double by) { return std::hypot(ax - bx, ay - by); }
+
+}  // namespace
+
+BatchEnv::BatchEnv(const WorldConfig& config, int num_envs) : BatchEnv(config, num_envs, {}) {}
+
+BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<std::string>& maps)
+    : config_(config),
+      num_envs_(num_envs),
+      capacity_(std::max(config.crowd.peds_max, config.crowd.peds_min) + 1),
+      crowd_(num_envs, capacity_),
+      paths_(num_envs, capacity_) {
+  if (num_envs < 1) throw ConfigError("BatchEnv: num_envs must be at least 1, got " + std::to_string(num_envs));
+  if (config.crowd.peds_min > config.crowd.peds_max)
+    throw ConfigError("config: crowd.peds_min (" + std::to_string(config.crowd.peds_min) +
+                      ") is larger than crowd.peds_max (" + std::to_string(config.crowd.peds_max) + ")");
+  if (maps.empty()) {
+    const SceneSet set = LoadSceneSet(ResolveSceneSetPath(config.env.scenes));
+    Init(set.Split(config.env.split));
+  } else {
+    Init(maps);
+  }
+}
+
+BatchEnv::~BatchEnv() = default;
+
+void BatchEnv::Init(const std::vector<std::string>& maps) {
+  if (maps.empty()) throw ConfigError("BatchEnv: the scene list '" + config_.env.scenes + "' split '" + config_.env.split + "' is empty");
+  const auto maps_dir = ResolveMapsDir(config_.maps.dir);
+  const float reach = OrcaObstacleReach(config_.orca);
+  const Connectivity conn = ParseConnectivity(config_.planner.connectivity);
+  AStarPlanner probe(conn);
+  for (const auto& spec : maps) {
+    OccupancyGrid grid = LoadMap(spec, maps_dir);
+    walk_maps_.push_back(std::make_unique<PlanningMap>(BuildPlanningMap(grid, config_.crowd.path_inflation_m)));
+    auto map = std::make_unique<PlanningMap>(BuildPlanningMap(std::move(grid), config_.maps.inflation_radius_m));
+    // Fail here, with the map's name, rather than inside the parallel step.
+    SampleEpisode(*map, config_.episode, config_.planner, config_.env.seed, 0, &probe);
+    auto obstacles = std::make_shared<ObstacleSet>(
+        config_.orca.wall_segments ? BuildObstacleSetFromGrid(map->grid, reach)
+                                   : BuildObstacleSet({}, reach));
+    if (!config_.orca.wall_segments && config_.orca.revert_into_walls) {
+      // Keep the blocked mask for the revert rule even when ORCA sees no segments.
+      ObstacleSet with_grid = BuildObstacleSetFromGrid(map->grid, reach);
+      obstacles->grid_width = with_grid.grid_width;
+      obstacles->grid_height = with_grid.grid_height;
+      obstacles->grid_res = with_grid.grid_res;
+      obstacles->grid_x0 = with_grid.grid_x0;
+      obstacles->grid_y0 = with_grid.grid_y0;
+      obstacles->blocked = std::move(with_grid.blocked);
+    }
+    obstacles_.Add(obstacles);
+    scene_names_.push_back(spec);
+    maps_.push_back(std::move(map));
+  }
+  sensor_ = std::make_unique<Sensor>(config_.sensor);
+  threads_ = config_.env.threads > 0 ? config_.env.threads : omp_get_max_threads();
+  threads_ = std::max(1, std::min(threads_, num_envs_));
+  workspace_ = std::make_unique<OrcaWorkspace>(obstacles_, crowd_, threads_);
+  planners_.assign(threads_, AStarPlanner(conn));
+  robots_.resize(num_envs_);
+  slots_.resize(num_envs_);
+  waypoints_.assign(size_t(num_envs_) * kMaxWaypoints, Waypoint{0, 0});
+  const size_t cells = size_t(sensor_->map_cells()) * sensor_->map_cells();
+  actions_.assign(size_t(num_envs_) * 2, 0.f);
+  vector_obs_.assign(size_t(num_envs_) * kVectorObsSize, 0.f);
+  final_vector_obs_.assign(size_t(num_envs_) * kVectorObsSize, 0.f);
+  local_maps_.assign(num_envs_ * cells, 0);
+  ped_maps_.assign(num_envs_ * cells, 0);
+  final_local_maps_.assign(num_envs_ * cells, 0);
+  final_ped_maps_.assign(num_envs_ * cells, 0);
+  rewards_.assign(num_envs_, 0.f);
+  terminated_.assign(num_envs_, 0);
+  truncated_.assign(num_envs_, 0);
+  info_.assign(num_envs_, 0);
+  done_.assign(num_envs_, 0);
+  ended_now_.assign(num_envs_, 0);
+  final_records_.resize(num_envs_);
+  for (int e = 0; e < num_envs_; ++e) crowd_.obstacle_set[e] = -1;
+}
+
+EpisodeKey BatchEnv::ScheduledKey(int env) const {
+  EpisodeKey key;
+  key.seed = config_.env.seed;
+  key.index = (uint64_t(env) << 32) | slots_[env].episode;
+  Rng rng(key.seed, key.index, kScheduleStream);
+  const int scenes = int(maps_.size());
+  key.scene = config_.env.scene_schedule == "slot" ? env % scenes : int(rng.Below(uint64_t(scenes)));
+  key.num_peds = rng.Int(config_.crowd.peds_min, config_.crowd.peds_max);
+  const std::string& mode = config_.crowd.mode;
+  key.cooperative = mode == "coop" || (mode == "mixed" && rng.Below(2) == 0);
+  return key;
+}
+
+const Waypoint* BatchEnv::waypoints(int env) const {
+  return &waypoints_[size_t(env) * kMaxWaypoints + slots_[env].wp_next];
+}
+
+void BatchEnv::SetWaypoints(int env, const Waypoint* waypoints, int count) {
+  Slot& s = slots_[env];
+  s.wp_next = 0;
+  s.wp_count = std::min(count, kMaxWaypoints);
+  std::copy(waypoints, waypoints + s.wp_count, &waypoints_[size_t(env) * kMaxWaypoints]);
+}
+
+void BatchEnv::Reset() {
+  for (int e = 0; e < num_envs_; ++e) ResetEnv(e, ScheduledKey(e));
+}
+
+void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
+  if (key.scene < 0 || key.scene >= int(maps_.size()))
+    throw ConfigError("BatchEnv: scene index " + std::to_string(key.scene) + " out of range");
+  if (key.num_peds < 0 || key.num_peds >= capacity_)
+    throw ConfigError("BatchEnv: " + std::to_string(key.num_peds) + " pedestrians exceed the capacity of " +
+                      std::to_string(capacity_ - 1) + " (raise crowd.peds_max)");
+  Slot& s = slots_[env];
+  const PlanningMap& map = *maps_[key.scene];
+  AStarPlanner& planner = planners_[std::min(omp_get_thread_num(), threads_ - 1)];
+  const EpisodeSpec spec = SampleEpisode(map, config_.episode, config_.planner, key.seed, key.index, &planner);
+  ++s.episode;
+  s.serial = (s.episode << 20) | uint64_t(env);
+  s.key = key;
+  s.scene = key.scene;
+  s.rng = Rng(key.seed, key.index, kCrowdStream);
+  s.goal = {spec.goal_x, spec.goal_y};
+  s.wp_next = 0;
+  s.wp_count = std::min<int>(int(spec.waypoints.size()), kMaxWaypoints);
+  std::copy(spec.waypoints.begin(), spec.waypoints.begin() + s.wp_count,
+            &waypoints_[size_t(env) * kMaxWaypoints]);
+  s.prev_action[0] = s.prev_action[1] = 0;
+  robots_[env] = RobotState{};
+  robots_[env].x = spec.start_x;
+  robots_[env].y = spec.start_y;
+  robots_[env].yaw = spec.start_yaw;
+  crowd_.obstacle_set[env] = key.scene;
+  SpawnCrowd(map, *walk_maps_[key.scene], config_.crowd, config_.orca, env, key.num_peds, key.cooperative, spec.start_x,
+             spec.start_y, s.rng, planner, crowd_, paths_);
+  s.record = EpisodeRecord{};
+  s.record.cooperative = key.cooperative;
+  s.record.num_peds = key.num_peds;
+  s.record.scene = scene_names_[key.scene];
+  s.record.seed = key.seed;
+  s.record.index = key.index;
+  s.record.env = env;
+  s.record.geodesic_m = spec.path_length_m;
+  done_[env] = 0;
+  Observe(env);
+}
+
+void BatchEnv::Observe(int env) {
+  Slot& s = slots_[env];
+  const RobotState& r = robots_[env];
+  const size_t cells = size_t(sensor_->map_cells()) * sensor_->map_cells();
+  const int first = crowd_.Slot(env, 1);  // slot 0 is the robot
+  PedView peds;
+  peds.x = &crowd_.px[first];
+  peds.y = &crowd_.py[first];
+  peds.vx = &crowd_.vx[first];
+  peds.vy = &crowd_.vy[first];
+  peds.radius = &crowd_.radius[first];
+  peds.active = &crowd_.active[first];
+  peds.count = capacity_ - 1;
+  SensorOutput out;
+  out.local_map = &local_maps_[env * cells];
+  out.ped_map = &ped_maps_[env * cells];
+  out.vector_obs = &vector_obs_[size_t(env) * kVectorObsSize];
+  const SensorResult res = sensor_->Sense(map_of(env).grid, RobotPose{r.x, r.y, r.yaw}, peds, s.goal,
+                                          waypoints(env), num_waypoints(env), s.prev_action, out);
+  s.visible_mask = res.visible_mask;
+  s.nearest_visible_m = res.nearest_visible_dist_m;
+}
+
+bool BatchEnv::BrokenState(int env) const {
+  const RobotState& r = robots_[env];
+  if (!std::isfinite(r.x) || !std::isfinite(r.y) || !std::isfinite(r.yaw)) return true;
+  for (int i = 0; i < capacity_; ++i) {
+    const int k = crowd_.Slot(env, i);
+    if (crowd_.active[k] && !(std::isfinite(crowd_.px[k]) && std::isfinite(crowd_.py[k]))) return true;
+  }
+  return false;
+}
+
+void BatchEnv::Step() {
+  finished_.clear();
+  std::vector<std::exception_ptr> errors(threads_);
+#pragma omp parallel num_threads(threads_)
+  {
+    const int t = omp_get_thread_num();
+#pragma omp for schedule(static)
+    for (int e = 0; e < num_envs_; ++e) {
+      try {
+        StepEnv(e, t);
+      } catch (...) {
+        // Exceptions may not leave a parallel region; the first is rethrown below.
+        if (!errors[t]) errors[t] = std::current_exception();
+      }
+    }
+  }
+  for (auto& err : errors)
+    if (err) std::rethrow_exception(err);
+  for (int e = 0; e < num_envs_; ++e) {
+    if (!ended_now_[e]) continue;
+    finished_.push_back(final_records_[e]);
+  }
+}
+
+void BatchEnv::StepEnv(int env, int thread) {
+  Slot& s = slots_[env];
+  terminated_[env] = truncated_[env] = info_[env] = ended_now_[env] = 0;
+  rewards_[env] = 0;
+  if (done_[env]) return;
+  const PlanningMap& map = *maps_[s.scene];
+  RobotState& robot = robots_[env];
+  const double px0 = robot.x, py0 = robot.y, yaw0 = robot.yaw;
+  uint8_t info = 0;
+
+  // Robot: clamp, the stuck rule, kinematics and wall contact.
+  double a0 = actions_[2 * env], a1 = actions_[2 * env + 1];
+  const double r0 = s.rng.Uniform(-1, 1), r1 = s.rng.Uniform(-1, 1);
+  const RobotStepResult rs = StepRobot(map.grid, config_.robot, a0, a1, r0, r1, &robot);
+  if (rs.blocked) info |= kInfoWallContact;
+  if (rs.random_action) info |= kInfoRandomAction;
+  if (rs.action_clamped) info |= kInfoActionClamped;
+  s.prev_action[0] = float(robot.v / config_.robot.max_speed_mps);
+  s.prev_action[1] = float(robot.omega / config_.robot.max_turn_rps);
+  if (!std::isfinite(s.prev_action[0])) s.prev_action[0] = 0;
+  if (!std::isfinite(s.prev_action[1])) s.prev_action[1] = 0;
+
+  // Pedestrians: the robot slot carries its real velocity, then ORCA's two phases on this env.
+  const int rslot = crowd_.Slot(env, 0);
+  crowd_.px[rslot] = float(robot.x);
+  crowd_.py[rslot] = float(robot.y);
+  const double moved = Dist(robot.x, robot.y, px0, py0);
+  crowd_.vx[rslot] = float((robot.x - px0) / config_.robot.dt_s);
+  crowd_.vy[rslot] = float((robot.y - py0) / config_.robot.dt_s);
+  float prev_x[64], prev_y[64];
+  for (int i = 0; i < capacity_; ++i) {
+    prev_x[i] = crowd_.px[crowd_.Slot(env, i)];
+    prev_y[i] = crowd_.py[crowd_.Slot(env, i)];
+  }
+  SetPreferredVelocities(config_.orca, env, crowd_, paths_);
+  OrcaComputeVelocities(config_.orca, obstacles_, crowd_, env, env + 1, workspace_->scratch(thread));
+  OrcaCommit(config_.orca, obstacles_, crowd_, env, env + 1);
+  UpdatePedestrians(*walk_maps_[s.scene], config_.crowd, config_.orca, env, prev_x, prev_y, s.rng, planners_[thread],
+                    crowd_, paths_);
+
+  if (BrokenState(env)) {
+    // A NaN state is our bug or a bad config; count it, flag it and start over.
+#pragma omp atomic
+    ++broken_resets_;
+    info_[env] = kInfoBrokenReset;
+    ResetEnv(env, ScheduledKey(env));
+    return;
+  }
+
+  // Events: pedestrian distances, goal.
+  double min_ped = 1e9;
+  for (int i = 1; i < capacity_; ++i) {
+    const int k = crowd_.Slot(env, i);
+    if (crowd_.active[k]) min_ped = std::min(min_ped, Dist(robot.x, robot.y, crowd_.px[k], crowd_.py[k]));
+  }
+  const EpisodeConfig& ep = config_.episode;
+  const bool collision = min_ped < ep.collision_radius_m;
+  const bool success = !collision && Dist(robot.x, robot.y, s.goal.x, s.goal.y) <= ep.goal_radius_m;
+
+  // Waypoints: reaching one of the next few drops it and those before it (never the goal).
+  RewardInputs in;
+  Waypoint* wp = &waypoints_[size_t(env) * kMaxWaypoints];
+  const int look_end = std::min(s.wp_count, s.wp_next + config_.reward.waypoint_lookahead);
+  for (int k = look_end - 1; k >= s.wp_next; --k) {
+    if (Dist(robot.x, robot.y, wp[k].x, wp[k].y) <= config_.reward.waypoint_radius_m) {
+      in.waypoint_reached = true;
+      s.wp_next = std::min(k + 1, s.wp_count - 1);
+      break;
+    }
+  }
+  const Waypoint next = s.wp_next < s.wp_count ? wp[s.wp_next] : s.goal;
+  in.waypoint_dist_prev_m = Dist(px0, py0, next.x, next.y);
+  in.waypoint_dist_now_m = Dist(robot.x, robot.y, next.x, next.y);
+  in.waypoint_bearing_prev = WrapAngle(std::atan2(next.y - py0, next.x - px0) - yaw0);
+  in.waypoint_bearing_now = WrapAngle(std::atan2(next.y - robot.y, next.x - robot.x) - robot.yaw);
+  in.reached_goal = success;
+  in.ped_collision = collision;
+  in.wall_contact = rs.blocked;
+
+  // Observation (also gives the nearest visible pedestrian for the avoidance term).
+  Observe(env);
+  in.nearest_visible_ped_m = s.nearest_visible_m;
+  const RewardTerms reward = ComputeReward(config_.reward, config_.robot, ep.collision_radius_m, in);
+  rewards_[env] = float(reward.total);
+
+  // The episode record.
+  EpisodeRecord& rec = s.record;
+  ++rec.steps;
+  if (min_ped < ep.psv_radius_m) ++rec.psv_steps;
+  if (rs.blocked) ++rec.wall_contacts;
+  if (rs.random_action) ++rec.random_actions;
+  if (rs.action_clamped) ++rec.clamped_actions;
+  rec.path_length_m += moved;
+  rec.min_ped_dist_m = std::min(rec.min_ped_dist_m, min_ped);
+
+  // Termination: success and collision end the episode; the time limit truncates it.
+  const bool timeout = !success && !collision && rec.steps >= ep.max_steps;
+  if (success) info |= kInfoSuccess;
+  if (collision) info |= kInfoPedCollision;
+  if (timeout) info |= kInfoTimeout;
+  info_[env] = info;
+  terminated_[env] = success || collision;
+  truncated_[env] = timeout;
+  if (!(success || collision || timeout)) return;
+  rec.success = success;
+  rec.ped_collision = collision;
+  rec.timeout = timeout;
+  ended_now_[env] = 1;
+  final_records_[env] = rec;
+  // Keep the last observation for bootstrapping, then start the next episode.
+  const size_t cells = size_t(sensor_->map_cells()) * sensor_->map_cells();
+  std::memcpy(&final_local_maps_[env * cells], &local_maps_[env * cells], cells);
+  std::memcpy(&final_ped_maps_[env * cells], &ped_maps_[env * cells], cells);
+  std::memcpy(&final_vector_obs_[size_t(env) * kVectorObsSize], &vector_obs_[size_t(env) * kVectorObsSize],
+              sizeof(float) * kVectorObsSize);
+  if (auto_reset_) {
+    ResetEnv(env, ScheduledKey(env));
+  } else {
+    done_[env] = 1;
+  }
+}
+
+}  // namespace socnav

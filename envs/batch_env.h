@@ -1,0 +1,219 @@
+#pragma once
+// The vectorised environment: N env slots, each on a scene of a scene set with its own crowd,
+// stepped together (OpenMP over envs) and writing straight into preallocated batch buffers.
+//
+//   BatchEnv env(config, /*num_envs=*/64);
+//   env.Reset();                         // every slot starts an episode
+//   for (;;) {
+//     fill env.actions() (num_envs x 2, in [-1, 1]);
+//     env.Step();
+//     read env.local_maps() / ped_maps() / vector_obs(), rewards(), terminated(), truncated();
+//     an env that ended was reset already: its last observation is in final_*();
+//     env.finished() lists the records of the episodes that ended in this step.
+//   }
+//
+// Random streams are keyed by (seed, env slot, episode) (or by an explicit EpisodeKey), so the
+// result of an env never depends on the thread count or on which other envs share the batch.
+// A NaN or out-of-range action is clamped (NaN -> 0) and counted, never propagated; a broken
+// state (a NaN position) resets that env and is counted.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/rng.h"
+#include "envs/config.h"
+#include "envs/crowd.h"
+#include "envs/episode.h"
+#include "envs/orca.h"
+#include "envs/rewards.h"
+#include "envs/robot.h"
+#include "envs/sensor.h"
+
+namespace socnav {
+
+struct EnvConfig {
+  std::string scenes = "proc";        // scene set: a YAML file or a name in configs/scenes/
+  std::string split = "train";
+  std::string scene_schedule = "random";  // random: uniform per episode; slot: slot i on scene i % S
+  uint64_t seed = 0;
+  int threads = 0;                    // OpenMP threads for the step; 0 = all cores
+  template <class V> void Visit(V& v) {
+    v.Field("scenes", scenes);
+    v.Field("split", split, OneOf{{"train", "val", "test"}});
+    v.Field("scene_schedule", scene_schedule, OneOf{{"random", "slot"}});
+    v.Field("seed", seed);
+    v.Field("threads", threads, Range{0, 1024});
+  }
+};
+
+// Everything the environment reads: the map/planning/robot sections plus the env's own.
+struct WorldConfig : SocnavConfig {
+  EnvConfig env;
+  CrowdConfig crowd;
+  OrcaConfig orca;
+  SensorConfig sensor;
+  RewardConfig reward;
+  template <class V> void Visit(V& v) {
+    SocnavConfig::Visit(v);
+    v.Field("env", env);
+    v.Field("crowd", crowd);
+    v.Field("orca", orca);
+    v.Field("sensor", sensor);
+    v.Field("reward", reward);
+  }
+};
+
+// What an episode is made of. The training schedule derives it from (seed, slot, episode);
+// evaluation passes a fixed list so every planner faces identical episodes.
+struct EpisodeKey {
+  int scene = 0;            // index into BatchEnv::scene_names()
+  int num_peds = 0;
+  bool cooperative = true;
+  uint64_t seed = 0;        // with `index`, keys every random stream of the episode
+  uint64_t index = 0;
+};
+
+// The per-episode record (protocol.md; one row of episodes.csv).
+struct EpisodeRecord {
+  bool success = false;
+  bool ped_collision = false;
+  bool timeout = false;
+  int steps = 0;
+  int psv_steps = 0;            // steps with a pedestrian within psv_radius_m
+  int wall_contacts = 0;
+  int random_actions = 0;       // steps the stuck rule replaced the action
+  int clamped_actions = 0;      // actions with NaN or out-of-range entries
+  double path_length_m = 0;     // distance the robot travelled
+  double geodesic_m = 0;        // the sampled start-goal path length
+  double min_ped_dist_m = 1e9;  // closest robot-pedestrian centre distance
+  bool cooperative = true;
+  int num_peds = 0;
+  std::string scene;
+  uint64_t seed = 0, index = 0;
+  int env = 0;                  // the slot it ran in
+};
+
+// Per-step info flags (BatchEnv::info()).
+enum InfoFlag : uint8_t {
+  kInfoWallContact = 1,
+  kInfoRandomAction = 2,
+  kInfoActionClamped = 4,
+  kInfoSuccess = 8,
+  kInfoPedCollision = 16,
+  kInfoTimeout = 32,
+  kInfoBrokenReset = 64,   // a NaN state was found; the env was reset
+};
+
+class BatchEnv {
+ public:
+  // Loads every map of the configured split (maps via LoadMap). Throws on bad config or maps.
+  BatchEnv(const WorldConfig& config, int num_envs);
+  // A batch over explicit maps (specs as LoadMap accepts), e.g. one map for `socnav rollout`.
+  BatchEnv(const WorldConfig& config, int num_envs, const std::vector<std::string>& maps);
+  ~BatchEnv();
+
+  int num_envs() const { return num_envs_; }
+  int map_cells() const { return sensor_->map_cells(); }
+  int capacity() const { return capacity_; }
+  const std::vector<std::string>& scene_names() const { return scene_names_; }
+  const WorldConfig& config() const { return config_; }
+
+  // Starts a new episode in every slot (training schedule), or in one slot with a given key.
+  void Reset();
+  void ResetEnv(int env, const EpisodeKey& key);
+  // The training schedule's key for the next episode of `env`.
+  EpisodeKey ScheduledKey(int env) const;
+  // With auto_reset off, an env that ended stays ended (done() set) until ResetEnv; evaluation
+  // uses this to hand out fixed episodes.
+  void set_auto_reset(bool on) { auto_reset_ = on; }
+
+  // Steps every env that is not ended, reading actions().
+  void Step();
+
+  // Batch buffers (row-major, env first).
+  float* actions() { return actions_.data(); }                 // [N, 2]
+  const uint8_t* local_maps() const { return local_maps_.data(); }  // [N, cells, cells]
+  const uint8_t* ped_maps() const { return ped_maps_.data(); }      // [N, cells, cells]
+  const float* vector_obs() const { return vector_obs_.data(); }    // [N, kVectorObsSize]
+  const float* rewards() const { return rewards_.data(); }          // [N]
+  const uint8_t* terminated() const { return terminated_.data(); }  // [N] success or collision
+  const uint8_t* truncated() const { return truncated_.data(); }    // [N] time limit
+  const uint8_t* info() const { return info_.data(); }              // [N] InfoFlag bits
+  const uint8_t* done() const { return done_.data(); }              // [N] ended, awaiting reset
+  // The last observation of an env that ended in this step (valid where terminated|truncated).
+  const uint8_t* final_local_maps() const { return final_local_maps_.data(); }
+  const uint8_t* final_ped_maps() const { return final_ped_maps_.data(); }
+  const float* final_vector_obs() const { return final_vector_obs_.data(); }
+  // Records of the episodes that ended in the last Step, in env order.
+  const std::vector<EpisodeRecord>& finished() const { return finished_; }
+
+  // Read-only views for planners, renderers and tests.
+  const CrowdState& crowd() const { return crowd_; }
+  const RobotState& robot(int env) const { return robots_[env]; }
+  const PlanningMap& map_of(int env) const { return *maps_[slots_[env].scene]; }
+  const PlanningMap& map(int scene) const { return *maps_[scene]; }
+  const EpisodeRecord& record(int env) const { return slots_[env].record; }
+  // The remaining waypoints of env (next first) and the goal.
+  int num_waypoints(int env) const { return slots_[env].wp_count - slots_[env].wp_next; }
+  const Waypoint* waypoints(int env) const;
+  Waypoint goal(int env) const { return slots_[env].goal; }
+  // Replaces the remaining waypoints (a global planner's new path); the goal stays the true goal.
+  void SetWaypoints(int env, const Waypoint* waypoints, int count);
+  // Bit i: pedestrian i (crowd slot i + 1) was visible to the robot's sensor in the last step.
+  uint64_t visible_mask(int env) const { return slots_[env].visible_mask; }
+  // Steps taken in the current episode of env, and a number that changes with every episode
+  // started in the batch (so asynchronous work for an ended episode can be recognised as stale).
+  int episode_steps(int env) const { return slots_[env].record.steps; }
+  uint64_t episode_serial(int env) const { return slots_[env].serial; }
+
+  // Counters over the env's life.
+  int64_t total_steps() const { return total_steps_; }
+  int64_t broken_resets() const { return broken_resets_; }
+
+  static constexpr int kMaxWaypoints = 256;
+
+ private:
+  struct Slot {
+    int scene = 0;
+    uint64_t episode = 0;      // episodes started in this slot
+    uint64_t serial = 0;       // unique over the batch: slot-major counter
+    EpisodeKey key;
+    Rng rng;                   // the episode's stream (pedestrians, random actions)
+    Waypoint goal{0, 0};
+    int wp_next = 0, wp_count = 0;
+    float prev_action[2] = {0, 0};
+    uint64_t visible_mask = 0;
+    float nearest_visible_m = 1e9f;
+    EpisodeRecord record;
+  };
+  void Init(const std::vector<std::string>& maps);
+  void StepEnv(int env, int thread);
+  void Observe(int env);
+  bool BrokenState(int env) const;
+
+  WorldConfig config_;
+  int num_envs_ = 0, capacity_ = 0, threads_ = 1;
+  bool auto_reset_ = true;
+  std::vector<std::string> scene_names_;
+  std::vector<std::unique_ptr<PlanningMap>> maps_;
+  std::vector<std::unique_ptr<PlanningMap>> walk_maps_;  // pedestrians' planning maps (crowd.path_inflation_m)
+  ObstacleSetTable obstacles_;
+  std::unique_ptr<Sensor> sensor_;
+  CrowdState crowd_;
+  PedPaths paths_;
+  std::unique_ptr<OrcaWorkspace> workspace_;
+  std::vector<AStarPlanner> planners_;  // one per thread
+  std::vector<RobotState> robots_;
+  std::vector<Slot> slots_;
+  std::vector<Waypoint> waypoints_;     // [N, kMaxWaypoints]
+
+  std::vector<float> actions_, vector_obs_, rewards_, final_vector_obs_;
+  std::vector<uint8_t> local_maps_, ped_maps_, final_local_maps_, final_ped_maps_;
+  std::vector<uint8_t> terminated_, truncated_, info_, done_, ended_now_;
+  std::vector<EpisodeRecord> finished_, final_records_;
+  int64_t total_steps_ = 0, broken_resets_ = 0;
+};
+
+}  // namespace socnav

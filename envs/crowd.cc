@@ -1,0 +1,149 @@
+#include "envs/crowd.h"
+
+#include <cmath>
+
+namespace socnav {
+namespace {
+
+// A new random goal in the pedestrian's component and a sparse A* path to it.
+void AssignGoal(const PlanningMap& map, const CrowdConfig& crowd, int slot, Rng& rng,
+                AStarPlanner& planner, const CrowdState& state, PedPaths& paths) {
+  paths.wp_count[slot] = 0;
+  paths.wp_next[slot] = 0;
+  paths.stuck[slot] = 0;
+  ++paths.goals_assigned[slot];
+  int cx, cy;
+  if (!map.grid.WorldToCell(state.px[slot], state.py[slot], &cx, &cy)) return;
+  const int32_t here = map.grid.Index(cx, cy);
+  int comp = map.components.labels[here];
+  if (comp < 0) comp = map.components.largest();  // pushed into the inflated band: any goal
+  if (comp < 0) return;
+  const int32_t begin = map.component_offsets[comp];
+  const int32_t n = map.component_offsets[comp + 1] - begin;
+  static thread_local GridPath path;
+  const auto cell_point = [&](int32_t c) {
+    return Waypoint{map.grid.CellCenterX(c % map.grid.width()), map.grid.CellCenterY(c / map.grid.width())};
+  };
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    const int32_t goal = map.component_cells[begin + int32_t(rng.Below(uint64_t(n)))];
+    if (goal == here) continue;
+    const Waypoint g = cell_point(goal);
+    if (!map.inflated_free[here]) {
+      // Pushed off the planning map (into the inflated band): walk straight to the goal.
+      paths.wp_x[slot * PedPaths::kMaxWaypoints] = float(g.x);
+      paths.wp_y[slot * PedPaths::kMaxWaypoints] = float(g.y);
+      paths.wp_count[slot] = 1;
+      return;
+    }
+    planner.Plan(map.cost, here, goal, &path);
+    if (!path.found) continue;
+    const std::vector<Waypoint> wps = PathWaypoints(map.grid, path, crowd.waypoint_spacing_m, g);
+    const int count = std::min<int>(int(wps.size()), PedPaths::kMaxWaypoints);
+    for (int k = 0; k < count; ++k) {
+      paths.wp_x[slot * PedPaths::kMaxWaypoints + k] = float(wps[k].x);
+      paths.wp_y[slot * PedPaths::kMaxWaypoints + k] = float(wps[k].y);
+    }
+    paths.wp_count[slot] = int16_t(count);
+    return;
+  }
+}
+
+}  // namespace
+
+PedPaths::PedPaths(int num_envs, int capacity_)
+    : capacity(capacity_),
+      wp_x(size_t(num_envs) * capacity_ * kMaxWaypoints),
+      wp_y(size_t(num_envs) * capacity_ * kMaxWaypoints),
+      wp_count(size_t(num_envs) * capacity_),
+      wp_next(size_t(num_envs) * capacity_),
+      stuck(size_t(num_envs) * capacity_),
+      goals_assigned(size_t(num_envs) * capacity_) {}
+
+void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const CrowdConfig& crowd,
+                const OrcaConfig& orca, int env, int num_peds, bool cooperative, double robot_x,
+                double robot_y, Rng& rng, AStarPlanner& planner, CrowdState& state, PedPaths& paths) {
+  state.ClearEnv(env);
+  const int cap = state.capacity();
+  // Slot 0: the robot.
+  state.SetAgent(orca, env, 0, float(robot_x), float(robot_y));
+  const int robot = state.Slot(env, 0);
+  state.radius[robot] = float(crowd.robot_radius_m);
+  state.external[robot] = 1;
+  state.active[robot] = cooperative ? 1 : 0;
+  paths.wp_count[robot] = 0;
+
+  // Pedestrians where they can walk, in the robot's component (they could not meet it otherwise).
+  int rcx, rcy;
+  int comp = -1;
+  if (robot_map.grid.WorldToCell(robot_x, robot_y, &rcx, &rcy))
+    comp = robot_map.components.labels[robot_map.grid.Index(rcx, rcy)];
+  const PlanningMap& spawn_map = ped_map.free_cells.empty() ? robot_map : ped_map;
+  const auto& cells = spawn_map.free_cells;
+  const double clear2 = crowd.spawn_robot_clearance_m * crowd.spawn_robot_clearance_m;
+  const double sep2 = crowd.spawn_separation_m * crowd.spawn_separation_m;
+  for (int i = 1; i <= num_peds && i < cap; ++i) {
+    double x = 0, y = 0;
+    // Rejection sampling: same component first, then clearance, then separation; the later
+    // constraints are dropped after many tries so a crowded or tiny map still fills.
+    for (int attempt = 0; attempt < 600; ++attempt) {
+      const int32_t cell = cells[rng.Below(uint64_t(cells.size()))];
+      x = spawn_map.grid.CellCenterX(cell % spawn_map.grid.width());
+      y = spawn_map.grid.CellCenterY(cell / spawn_map.grid.width());
+      if (attempt < 400 && comp >= 0 && robot_map.components.labels[cell] != comp) continue;
+      if (attempt < 500 && (x - robot_x) * (x - robot_x) + (y - robot_y) * (y - robot_y) < clear2) continue;
+      bool ok = true;
+      for (int j = 1; j < i && attempt < 300; ++j) {
+        const int s = state.Slot(env, j);
+        const double dx = x - state.px[s], dy = y - state.py[s];
+        if (dx * dx + dy * dy < sep2) { ok = false; break; }
+      }
+      if (ok) break;
+    }
+    state.SetAgent(orca, env, i, float(x), float(y));
+    paths.goals_assigned[state.Slot(env, i)] = 0;
+    AssignGoal(spawn_map, crowd, state.Slot(env, i), rng, planner, state, paths);
+  }
+  for (int i = num_peds + 1; i < cap; ++i) paths.wp_count[state.Slot(env, i)] = 0;
+}
+
+void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state, const PedPaths& paths) {
+  const float pref = float(orca.pref_speed);
+  for (int i = 1; i < state.capacity(); ++i) {
+    const int s = state.Slot(env, i);
+    if (!state.active[s]) continue;
+    state.pref_vx[s] = state.pref_vy[s] = 0;
+    if (paths.wp_next[s] >= paths.wp_count[s]) continue;
+    const int k = s * PedPaths::kMaxWaypoints + paths.wp_next[s];
+    const float dx = paths.wp_x[k] - state.px[s], dy = paths.wp_y[k] - state.py[s];
+    const float d = std::sqrt(dx * dx + dy * dy);
+    if (d < 1e-6f) continue;
+    // Full preferred speed, but do not overshoot the waypoint within one step.
+    const float speed = std::min(pref, d / float(orca.dt));
+    state.pref_vx[s] = dx / d * speed;
+    state.pref_vy[s] = dy / d * speed;
+  }
+}
+
+void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, const OrcaConfig& orca,
+                       int env, const float* prev_x, const float* prev_y, Rng& rng,
+                       AStarPlanner& planner, CrowdState& state, PedPaths& paths) {
+  const float min_step = float(crowd.stuck_fraction * orca.pref_speed * orca.dt);
+  const float goal_r2 = float(crowd.goal_radius_m * crowd.goal_radius_m);
+  for (int i = 1; i < state.capacity(); ++i) {
+    const int s = state.Slot(env, i);
+    if (!state.active[s]) continue;
+    const float mx = state.px[s] - prev_x[i], my = state.py[s] - prev_y[i];
+    paths.stuck[s] = (mx * mx + my * my < min_step * min_step) ? paths.stuck[s] + 1 : 0;
+    // Advance past reached waypoints.
+    while (paths.wp_next[s] < paths.wp_count[s]) {
+      const int k = s * PedPaths::kMaxWaypoints + paths.wp_next[s];
+      const float dx = paths.wp_x[k] - state.px[s], dy = paths.wp_y[k] - state.py[s];
+      if (dx * dx + dy * dy > goal_r2) break;
+      ++paths.wp_next[s];
+    }
+    if (paths.wp_next[s] >= paths.wp_count[s] || paths.stuck[s] >= crowd.stuck_steps)
+      AssignGoal(ped_map, crowd, s, rng, planner, state, paths);
+  }
+}
+
+}  // namespace socnav

@@ -1,0 +1,78 @@
+#pragma once
+// Pedestrian behaviour on top of the ORCA state (protocol.md, "Pedestrians"): each pedestrian
+// walks to a random reachable goal along a sparse A* path, gets a new goal on arrival (within
+// goal_radius_m) or after stuck_steps steps without progress. Slot 0 of every env is the robot
+// (an externally driven ORCA agent when cooperative, inactive when uncooperative); pedestrians
+// occupy slots 1..n.
+//
+// Pedestrians plan on their own map, inflated by path_inflation_m (their ORCA radius plus a
+// margin): ORCA keeps an agent `radius` away from wall segments, so a path through a gap
+// narrower than its diameter would only get it stuck.
+#include <cstdint>
+#include <vector>
+
+#include "core/config.h"
+#include "core/rng.h"
+#include "envs/astar.h"
+#include "envs/episode.h"
+#include "envs/orca.h"
+
+namespace socnav {
+
+struct CrowdConfig {
+  int peds_min = 1;                  // training: uniform per episode in [peds_min, peds_max]
+  int peds_max = 5;
+  std::string mode = "coop";         // coop | uncoop | mixed (50 % per episode)
+  double goal_radius_m = 0.3;        // a path waypoint counts as reached within this distance
+  int stuck_steps = 20;              // consecutive steps without progress before a new goal
+  double stuck_fraction = 0.1;       // "no progress": moved less than this * pref_speed * dt
+  double waypoint_spacing_m = 1.0;   // sparse A* path
+  double spawn_robot_clearance_m = 1.0;  // from the robot's start (2 * ORCA radius, as the code)
+  double spawn_separation_m = 1.0;   // between pedestrians at spawn (tried, then relaxed)
+  double robot_radius_m = 0.5;       // the robot as an ORCA agent (cooperative mode)
+  double path_inflation_m = 0.55;    // pedestrians' planning map: ORCA radius + 0.05 m
+  template <class V> void Visit(V& v) {
+    v.Field("peds_min", peds_min, Range{0, 62});
+    v.Field("peds_max", peds_max, Range{0, 62});
+    v.Field("mode", mode, OneOf{{"coop", "uncoop", "mixed"}});
+    v.Field("goal_radius_m", goal_radius_m, Range{0.0, 10.0});
+    v.Field("stuck_steps", stuck_steps, Range{1, 1e6});
+    v.Field("stuck_fraction", stuck_fraction, Range{0.0, 1.0});
+    v.Field("waypoint_spacing_m", waypoint_spacing_m, Range{0.1, 100.0});
+    v.Field("spawn_robot_clearance_m", spawn_robot_clearance_m, Range{0.0, 100.0});
+    v.Field("spawn_separation_m", spawn_separation_m, Range{0.0, 100.0});
+    v.Field("robot_radius_m", robot_radius_m, Range{0.0, 10.0});
+    v.Field("path_inflation_m", path_inflation_m, Range{0.0, 10.0});
+  }
+};
+
+// Per-pedestrian path state, flat arrays indexed like CrowdState (env * capacity + i).
+struct PedPaths {
+  static constexpr int kMaxWaypoints = 96;  // a sparse path longer than this is cut (re-planned on arrival)
+  PedPaths(int num_envs, int capacity);
+  int capacity;
+  std::vector<float> wp_x, wp_y;  // [slot * kMaxWaypoints + k]
+  std::vector<int16_t> wp_count, wp_next;
+  std::vector<int16_t> stuck;
+  // Resets (new goal) over the episode, for logs.
+  std::vector<int32_t> goals_assigned;
+};
+
+// Places `num_peds` pedestrians on free cells of `ped_map` that lie in the robot's component of
+// `robot_map`, at least spawn_robot_clearance_m from the robot start, gives each a goal, and
+// sets up slot 0 as the robot (cooperative: active and externally driven; else inactive).
+void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const CrowdConfig& crowd, const OrcaConfig& orca, int env,
+                int num_peds, bool cooperative, double robot_x, double robot_y, Rng& rng,
+                AStarPlanner& planner, CrowdState& state, PedPaths& paths);
+
+// Preferred velocities toward each pedestrian's next path waypoint.
+void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state, const PedPaths& paths);
+
+// After ORCA moved the pedestrians (from prev_x/prev_y, slot-indexed for this env): advances
+// path waypoints, counts stuck steps, assigns new goals on arrival or when stuck. `ped_map` is
+// the pedestrians' planning map (see above).
+void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, const OrcaConfig& orca,
+                       int env, const float* prev_x, const float* prev_y, Rng& rng,
+                       AStarPlanner& planner, CrowdState& state, PedPaths& paths);
+
+}  // namespace socnav
