@@ -1,1 +1,158 @@
-// placeholder
+#include "engine/render.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace socnav {
+
+Canvas::Canvas(const OccupancyGrid& grid, int px_per_cell, Rgb background)
+    : origin_x_(grid.origin().x),
+      origin_y_(grid.origin().y),
+      resolution_(grid.resolution()),
+      grid_width_(grid.width()),
+      grid_height_(grid.height()) {
+  const int side = std::max({1, grid.width(), grid.height()});
+  scale_ = px_per_cell > 0 ? px_per_cell : std::clamp(2000 / side, 1, 4);
+  image_.width = grid.width() * scale_;
+  image_.height = grid.height() * scale_;
+  image_.channels = 3;
+  image_.pixels.resize(size_t(image_.width) * image_.height * 3);
+  for (size_t i = 0; i < image_.pixels.size(); i += 3) {
+    image_.pixels[i] = background.r;
+    image_.pixels[i + 1] = background.g;
+    image_.pixels[i + 2] = background.b;
+  }
+}
+
+double Canvas::PixelX(double x) const { return (x - origin_x_) / resolution_ * scale_; }
+double Canvas::PixelY(double y) const {
+  return (grid_height_ - (y - origin_y_) / resolution_) * scale_;
+}
+
+void Canvas::Blend(int px, int py, Rgb color, double alpha) {
+  if (px < 0 || py < 0 || px >= image_.width || py >= image_.height) return;
+  uint8_t* p = &image_.at(py, px, 0);
+  if (alpha >= 1.0) {
+    p[0] = color.r;
+    p[1] = color.g;
+    p[2] = color.b;
+    return;
+  }
+  const double a = std::max(0.0, alpha);
+  p[0] = uint8_t(std::lround(p[0] * (1 - a) + color.r * a));
+  p[1] = uint8_t(std::lround(p[1] * (1 - a) + color.g * a));
+  p[2] = uint8_t(std::lround(p[2] * (1 - a) + color.b * a));
+}
+
+template <class Inside>
+void Canvas::Shade(double px0, double py0, double px1, double py1, Rgb color, double alpha,
+                   Inside inside) {
+  const int x0 = std::max(0, int(std::floor(px0))),
+            x1 = std::min(image_.width - 1, int(std::ceil(px1)));
+  const int y0 = std::max(0, int(std::floor(py0))),
+            y1 = std::min(image_.height - 1, int(std::ceil(py1)));
+  for (int py = y0; py <= y1; ++py)
+    for (int px = x0; px <= x1; ++px)
+      if (inside(px + 0.5, py + 0.5)) Blend(px, py, color, alpha);
+}
+
+void Canvas::FillCell(int cx, int cy, Rgb color, double alpha) {
+  if (cx < 0 || cy < 0 || cx >= grid_width_ || cy >= grid_height_) return;
+  const int row0 = (grid_height_ - 1 - cy) * scale_, col0 = cx * scale_;
+  for (int r = 0; r < scale_; ++r)
+    for (int c = 0; c < scale_; ++c) Blend(col0 + c, row0 + r, color, alpha);
+}
+
+void Canvas::DrawMap(const OccupancyGrid& grid, const std::vector<uint8_t>* inflated_free) {
+  for (int cy = 0; cy < grid.height(); ++cy) {
+    for (int cx = 0; cx < grid.width(); ++cx) {
+      const int i = grid.Index(cx, cy);
+      Rgb color = colors::kFree;
+      switch (grid.at(i)) {
+        case Cell::kFree:
+          if (inflated_free && !(*inflated_free)[i]) color = colors::kInflated;
+          break;
+        case Cell::kOccupied:
+          color = colors::kOccupied;
+          break;
+        case Cell::kUnknown:
+          color = colors::kUnknown;
+          break;
+      }
+      FillCell(cx, cy, color);
+    }
+  }
+}
+
+void Canvas::Disc(double x, double y, double radius_m, Rgb color, double alpha) {
+  const double cx = PixelX(x), cy = PixelY(y);
+  // At least one pixel across, so a tiny disc still shows.
+  const double r = std::max(0.75, radius_m / resolution_ * scale_);
+  Shade(cx - r, cy - r, cx + r, cy + r, color, alpha, [&](double px, double py) {
+    return (px - cx) * (px - cx) + (py - cy) * (py - cy) <= r * r;
+  });
+}
+
+void Canvas::Ring(double x, double y, double radius_m, Rgb color, double width_px) {
+  const double cx = PixelX(x), cy = PixelY(y);
+  const double r = radius_m / resolution_ * scale_, half = std::max(0.5, width_px / 2);
+  Shade(cx - r - half, cy - r - half, cx + r + half, cy + r + half, color, 1.0,
+        [&](double px, double py) { return std::abs(std::hypot(px - cx, py - cy) - r) <= half; });
+}
+
+void Canvas::Segment(double ax, double ay, double bx, double by, Rgb color, double width_px) {
+  const double half = std::max(0.5, width_px / 2);
+  const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
+  Shade(std::min(ax, bx) - half, std::min(ay, by) - half, std::max(ax, bx) + half,
+        std::max(ay, by) + half, color, 1.0, [&](double px, double py) {
+          // Distance from the pixel centre to the segment.
+          double t = len2 > 0 ? ((px - ax) * dx + (py - ay) * dy) / len2 : 0;
+          t = std::clamp(t, 0.0, 1.0);
+          const double ex = ax + t * dx - px, ey = ay + t * dy - py;
+          return ex * ex + ey * ey <= half * half;
+        });
+}
+
+void Canvas::Line(double x0, double y0, double x1, double y1, Rgb color, double width_px) {
+  Segment(PixelX(x0), PixelY(y0), PixelX(x1), PixelY(y1), color, width_px);
+}
+
+void Canvas::Polyline(const std::vector<WorldPoint>& points, Rgb color, double width_px) {
+  for (size_t i = 1; i < points.size(); ++i)
+    Line(points[i - 1].x, points[i - 1].y, points[i].x, points[i].y, color, width_px);
+}
+
+void Canvas::Arrow(double x, double y, double yaw, double length_m, Rgb color, double width_px) {
+  const double ex = x + length_m * std::cos(yaw), ey = y + length_m * std::sin(yaw);
+  Line(x, y, ex, ey, color, width_px);
+  // Two barbs of a third of the length, 150 degrees off the shaft.
+  const double barb = length_m / 3;
+  for (double side : {-1.0, 1.0}) {
+    const double a = yaw + side * 2.6179938779914944;
+    Line(ex, ey, ex + barb * std::cos(a), ey + barb * std::sin(a), color, width_px);
+  }
+}
+
+void Canvas::Marker(double x, double y, MarkerShape shape, double size_px, Rgb color) {
+  const double cx = PixelX(x), cy = PixelY(y), h = size_px / 2;
+  switch (shape) {
+    case MarkerShape::kCross: {
+      const double w = std::max(1.5, size_px / 4);
+      Segment(cx - h, cy - h, cx + h, cy + h, color, w);
+      Segment(cx - h, cy + h, cx + h, cy - h, color, w);
+      break;
+    }
+    case MarkerShape::kSquare:
+      Shade(cx - h, cy - h, cx + h, cy + h, color, 1.0,
+            [&](double px, double py) { return std::abs(px - cx) <= h && std::abs(py - cy) <= h; });
+      break;
+    case MarkerShape::kDiamond:
+      Shade(cx - h, cy - h, cx + h, cy + h, color, 1.0,
+            [&](double px, double py) { return std::abs(px - cx) + std::abs(py - cy) <= h; });
+      break;
+  }
+}
+
+void Canvas::Save(const std::filesystem::path& path) const { WritePng(path, image_); }
+
+}  // namespace socnav

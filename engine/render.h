@@ -1,2 +1,86 @@
 #pragma once
 // Pictures of maps, paths and episodes as RGB images (PNG through core/image.h).
+//
+// A Canvas covers a grid's world frame at a whole number of pixels per cell, world +y up in the
+// picture (image row 0 is the top of the map). Drawing takes world coordinates in metres; sizes
+// are in metres (Disc radius) or pixels (line widths, markers) as named.
+//
+//   Canvas canvas(grid);                         // 4 px per cell, or fewer for big maps
+//   canvas.DrawMap(grid, &inflated_free);        // free / inflated band / occupied / unknown
+//   canvas.Polyline(path, colors::kPath, 2);
+//   canvas.Arrow(x, y, yaw, 0.6, colors::kStart, 2);
+//   canvas.Save("episode.png");
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "core/image.h"
+#include "envs/grid.h"
+
+namespace socnav {
+
+struct Rgb {
+  uint8_t r = 0, g = 0, b = 0;
+};
+
+namespace colors {
+inline constexpr Rgb kFree{255, 255, 255};
+inline constexpr Rgb kInflated{250, 214, 165};  // free, but within the inflation radius
+inline constexpr Rgb kOccupied{45, 45, 50};
+inline constexpr Rgb kUnknown{150, 160, 175};
+inline constexpr Rgb kPath{40, 100, 220};
+inline constexpr Rgb kWaypoint{10, 50, 150};
+inline constexpr Rgb kStart{20, 160, 60};
+inline constexpr Rgb kGoal{215, 30, 40};
+inline constexpr Rgb kPedestrian{230, 140, 20};
+}  // namespace colors
+
+struct WorldPoint {
+  double x = 0, y = 0;
+};
+
+enum class MarkerShape { kCross, kSquare, kDiamond };
+
+class Canvas {
+ public:
+  // px_per_cell 0: 4, reduced for large maps so the picture stays under about 2000 px a side.
+  explicit Canvas(const OccupancyGrid& grid, int px_per_cell = 0, Rgb background = colors::kFree);
+
+  int px_per_cell() const { return scale_; }
+  const Image& image() const { return image_; }
+
+  // Continuous pixel coordinates of a world point (x to the right, y down the rows).
+  double PixelX(double x) const;
+  double PixelY(double y) const;
+
+  // The map: free, occupied, unknown; with `inflated_free` (1 = free after inflation, as from
+  // InflatedFreeMask) free cells outside it are drawn in the inflated-band colour.
+  void DrawMap(const OccupancyGrid& grid, const std::vector<uint8_t>* inflated_free = nullptr);
+  // Blends a cell with `color` (alpha 1: replaces it), e.g. for costmaps.
+  void FillCell(int cx, int cy, Rgb color, double alpha = 1.0);
+
+  void Disc(double x, double y, double radius_m, Rgb color, double alpha = 1.0);
+  void Ring(double x, double y, double radius_m, Rgb color, double width_px = 1.5);
+  void Line(double x0, double y0, double x1, double y1, Rgb color, double width_px = 1.5);
+  void Polyline(const std::vector<WorldPoint>& points, Rgb color, double width_px = 1.5);
+  // An arrow from (x, y) along `yaw` (from +x toward +y), `length_m` long.
+  void Arrow(double x, double y, double yaw, double length_m, Rgb color, double width_px = 2.0);
+  void Marker(double x, double y, MarkerShape shape, double size_px, Rgb color);
+
+  void Save(const std::filesystem::path& path) const;
+
+ private:
+  // Blends every pixel whose centre (px + 0.5, py + 0.5) passes `inside` in the box.
+  template <class Inside>
+  void Shade(double px0, double py0, double px1, double py1, Rgb color, double alpha,
+             Inside inside);
+  void Blend(int px, int py, Rgb color, double alpha);
+  void Segment(double ax, double ay, double bx, double by, Rgb color, double width_px);
+
+  double origin_x_, origin_y_, resolution_;
+  int grid_width_, grid_height_;
+  int scale_;
+  Image image_;
+};
+
+}  // namespace socnav

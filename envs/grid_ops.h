@@ -12,6 +12,14 @@ namespace socnav {
 // `is_source` is true (Felzenszwalb-Huttenlocher, separable, O(cells)). Infinity when no source.
 std::vector<float> DistanceTransformCells(int width, int height, const std::vector<uint8_t>& is_source);
 
+// The same, squared and in double: exact integers, for threshold tests without a sqrt.
+std::vector<double> SquaredDistanceTransformCells(int width, int height,
+                                                  const std::vector<uint8_t>& is_source);
+
+// (radius_m / resolution_m)^2 with a small epsilon, so that 0.25 m at 0.1 m keeps the 21-cell
+// disc (0.25 / 0.1 is 2.4999999999999996 in floating point). Compare squared distances <= it.
+double InflationRadiusSquaredCells(double radius_m, double resolution_m);
+
 // Distance in metres from each cell to the nearest occupied or unknown cell.
 std::vector<float> ObstacleDistanceM(const OccupancyGrid& grid);
 
