@@ -1,5 +1,21 @@
-# engine: running envs at scale -- benchmarks, rollouts, and (later) evaluation and training loops.
+# engine: running envs at scale -- rendering, trivial policies, records, benchmarks, and (later)
+# evaluation and training loops.
 add_library(socnav_engine
   render.cc
+  policies.cc
+  records.cc
+  replanner.cc
+  dwa.cc
+  eval.cc
+  hdf5.cc
 )
 target_link_libraries(socnav_engine PUBLIC socnav_envs)
+# Trajectory files (engine/hdf5.h): the HDF5 C library only, through our own wrapper.
+find_package(HDF5 REQUIRED COMPONENTS C)
+if(TARGET hdf5::hdf5)
+  target_link_libraries(socnav_engine PUBLIC hdf5::hdf5)
+else()
+  target_include_directories(socnav_engine PUBLIC ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(socnav_engine PUBLIC ${HDF5_C_LIBRARIES})
+  target_compile_definitions(socnav_engine PUBLIC ${HDF5_C_DEFINITIONS} ${HDF5_DEFINITIONS})
+endif()

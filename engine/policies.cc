@@ -21,11 +21,14 @@ void StraightAction(const float* obs, float* action) {
   action[0] = std::max(0.0f, std::cos(bearing));  // slow down while turning, never reverse
 }
 
-void ActTrivial(TrivialPolicy policy, BatchEnv& env, uint64_t seed, int64_t step) {
+void ActTrivial(TrivialPolicy policy, BatchEnv& env, uint64_t seed, int64_t /*step*/) {
   float* a = env.actions();
   for (int e = 0; e < env.num_envs(); ++e) {
     if (policy == TrivialPolicy::kRandom) {
-      Rng rng(seed, uint64_t(e), uint64_t(step), 0xac7);
+      // Keyed by the episode and the step inside it, so an episode's actions do not depend on
+      // the slot it runs in or on the batch size.
+      const EpisodeRecord& rec = env.record(e);
+      Rng rng(seed ^ rec.seed, rec.index, uint64_t(rec.steps), 0xac7);
       a[2 * e] = float(rng.Uniform(-1, 1));
       a[2 * e + 1] = float(rng.Uniform(-1, 1));
     } else {

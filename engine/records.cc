@@ -17,6 +17,7 @@ void ForEachColumn(const EpisodeRecord& r, F&& f) {
   f("success", nlohmann::json(r.success));
   f("collision", nlohmann::json(r.ped_collision));
   f("timeout", nlohmann::json(r.timeout));
+  f("broken", nlohmann::json(r.broken));
   f("steps", nlohmann::json(r.steps));
   f("psv_steps", nlohmann::json(r.psv_steps));
   f("wall_contacts", nlohmann::json(r.wall_contacts));

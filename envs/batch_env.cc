@@ -265,11 +265,15 @@ void BatchEnv::StepEnv(int env, int thread) {
                     crowd_, paths_);
 
   if (BrokenState(env)) {
-    // A NaN state is our bug or a bad config; count it, flag it and start over.
+    // A NaN state is our bug or a bad config: count it, flag it, and end the episode as a
+    // truncation (a failure that is neither success nor collision) so no result goes missing.
 #pragma omp atomic
     ++broken_resets_;
-    info_[env] = kInfoBrokenReset;
-    ResetEnv(env, ScheduledKey(env));
+    s.record.timeout = true;
+    s.record.broken = true;
+    info_[env] = kInfoBrokenReset | kInfoTimeout;
+    truncated_[env] = 1;
+    EndEpisode(env);
     return;
   }
 
@@ -331,8 +335,12 @@ void BatchEnv::StepEnv(int env, int thread) {
   rec.success = success;
   rec.ped_collision = collision;
   rec.timeout = timeout;
+  EndEpisode(env);
+}
+
+void BatchEnv::EndEpisode(int env) {
   ended_now_[env] = 1;
-  final_records_[env] = rec;
+  final_records_[env] = slots_[env].record;
   // Keep the last observation for bootstrapping, then start the next episode.
   const size_t cells = size_t(sensor_->map_cells()) * sensor_->map_cells();
   std::memcpy(&final_local_maps_[env * cells], &local_maps_[env * cells], cells);

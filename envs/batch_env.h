@@ -79,7 +79,8 @@ struct EpisodeKey {
 struct EpisodeRecord {
   bool success = false;
   bool ped_collision = false;
-  bool timeout = false;
+  bool timeout = false;         // the time limit (or a broken state, see below) ended it
+  bool broken = false;          // a NaN state ended it (counted as a timeout)
   int steps = 0;
   int psv_steps = 0;            // steps with a pedestrian within psv_radius_m
   int wall_contacts = 0;
@@ -190,6 +191,7 @@ class BatchEnv {
   };
   void Init(const std::vector<std::string>& maps);
   void StepEnv(int env, int thread);
+  void EndEpisode(int env);
   void Observe(int env);
   bool BrokenState(int env) const;
 

@@ -83,10 +83,13 @@ int RunBenchEnv(const BenchEnvArgs& args) {
                    {"stale", c.stale - before.stale},
                    {"refused", c.refused - before.refused},
                    {"fallbacks", c.fallbacks - before.fallbacks},
+                   {"fallback_no_path", c.fallback_no_path - before.fallback_no_path},
+                   {"fallback_too_long", c.fallback_too_long - before.fallback_too_long},
                    {"latency_p50_ms", c.latency_p50_ms},
                    {"latency_p95_ms", c.latency_p95_ms},
                    {"latency_p99_ms", c.latency_p99_ms},
-                   {"plan_p50_ms", c.plan_p50_ms}};
+                   {"plan_p50_ms", c.plan_p50_ms},
+                   {"plan_cpu_s", (c.plan_total_ms - before.plan_total_ms) / 1000.0}};
   }
   if (args.json) {
     std::printf("%s\n", j.dump().c_str());

@@ -1,8 +1,10 @@
 // socnav: one executable, subcommands for maps, planning, crowds, rollouts and benchmarks.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
 #include "apps/socnav/commands.h"
+#include "core/config.h"
 #include "core/error.h"
 
 namespace socnav::cli {
@@ -36,6 +38,17 @@ int main(int argc, char** argv) {
   cli::AddRolloutCommand(app, &run);
   cli::AddEvalCommand(app, &run);
   cli::AddRenderEpisodeCommand(app, &run);
+  // An unknown first word gets a suggestion rather than CLI11's generic message.
+  if (argc > 1 && argv[1][0] != '-') {
+    std::vector<std::string> names;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) names.push_back(sub->get_name());
+    if (std::find(names.begin(), names.end(), argv[1]) == names.end()) {
+      const std::string near = NearestKey(argv[1], names);
+      std::fprintf(stderr, "socnav: error: unknown command '%s'%s; see socnav --help\n", argv[1],
+                   near.empty() ? "" : (" (did you mean '" + near + "'?)").c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

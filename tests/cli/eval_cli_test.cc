@@ -1,0 +1,133 @@
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/files.h"
+#include "tests/test_util.h"
+
+namespace socnav {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::RunCommand;
+const std::string kBin = SOCNAV_BINARY;
+const std::string kQuick = std::string(SOCNAV_SOURCE_DIR) + "/configs/eval/quick.yaml";
+
+// Small and fast: 2 generated maps, short episodes.
+std::string Small(const fs::path& out, int episodes = 2) {
+  return kBin + " eval " + kQuick +
+         " episode.max_steps=60 episode.min_path_m=2 episode.max_path_m=6" +
+         " --scenes proc:4:16,proc:5:16 --peds 2,3 --episodes " + std::to_string(episodes) +
+         " --threads 1 --out " + out.string();
+}
+
+int CountLines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
+
+TEST(EvalCli, RunsAndPrintsTheTable) {
+  const fs::path dir = testing::TempDir("eval_cli_run");
+  const auto r = RunCommand(Small(dir / "a") + " --local straight --global none");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("| planner | CoOp SR | UnCoOp SR | SR | TS | PSV | CO | TO |"),
+            std::string::npos);
+  EXPECT_NE(r.output.find("scenes: the 2 listed"), std::string::npos) << r.output;
+  for (const char* f : {"config.yaml", "episodes.csv", "summary.json", "table.md"})
+    EXPECT_TRUE(fs::exists(dir / "a" / f));
+  const auto s = nlohmann::json::parse(ReadFile(dir / "a" / "summary.json"));
+  EXPECT_EQ(s["pooled"]["episodes"], 2 * 2 * 2 * 2);
+  EXPECT_EQ(s["local"], "straight");
+  EXPECT_EQ(CountLines(ReadFile(dir / "a" / "episodes.csv")), 1 + 16);
+  // The same command again (another folder): byte-identical summary.
+  ASSERT_EQ(RunCommand(Small(dir / "b") + " --local straight").status, 0);
+  EXPECT_EQ(ReadFile(dir / "a" / "summary.json"), ReadFile(dir / "b" / "summary.json"));
+  // Into the finished folder: refused without --force.
+  const auto again = RunCommand(Small(dir / "a") + " --local straight");
+  EXPECT_EQ(again.status, 2) << again.output;
+  EXPECT_NE(again.output.find("finished evaluation"), std::string::npos) << again.output;
+  EXPECT_EQ(RunCommand(Small(dir / "a") + " --local straight --force").status, 0);
+}
+
+// Exit status 2 and exactly one error line.
+void ExpectUsageError(const std::string& cmd, const std::string& needle) {
+  const auto r = RunCommand(cmd + " --quiet");
+  EXPECT_EQ(r.status, 2) << cmd << "\n" << r.output;
+  EXPECT_EQ(CountLines(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("socnav: error:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(needle), std::string::npos) << r.output;
+}
+
+TEST(EvalCli, BadInputExitsTwoWithOneLine) {
+  const fs::path dir = testing::TempDir("eval_cli_bad");
+  ExpectUsageError(Small(dir / "x") + " --modes coop,mixed", "'mixed' is not one of: coop, uncoop");
+  ExpectUsageError(Small(dir / "x") + " --global teleport", "'teleport' is not one of");
+  ExpectUsageError(Small(dir / "x") + " --local teleport", "teleport");
+  ExpectUsageError(Small(dir / "x") + " --peds 3,x", "--peds");
+  ExpectUsageError(Small(dir / "x") + " eval.episdes=3", "did you mean 'eval.episodes'");
+  ExpectUsageError(kBin + " eval /no/such/config.yaml --out " + (dir / "x").string(),
+                   "no such config file");
+  // A folder holding a partial run of another config.
+  ASSERT_EQ(RunCommand(Small(dir / "p") + " --local straight --stop-after 2 --quiet").status, 3);
+  ExpectUsageError(Small(dir / "p", 3) + " --local straight", "another config");
+}
+
+TEST(EvalCli, InterruptThenResumeMatchesAWholeRun) {
+  const fs::path dir = testing::TempDir("eval_cli_resume");
+  const std::string cmd = Small(dir / "whole", 4) + " --local straight --envs 2 --quiet";
+  ASSERT_EQ(RunCommand(cmd).status, 0);
+  // Start the same run elsewhere, interrupt it once it has saved an episode, then resume.
+  const fs::path out = dir / "cut";
+  const std::string cut =
+      Small(out, 4) + " --local straight --envs 2 --quiet > " + (dir / "log").string() + " 2>&1";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cut).c_str(), (char*)nullptr);
+    _exit(127);
+  }
+  const auto partial = out / "episodes.partial.jsonl";
+  for (int i = 0; i < 2000; ++i) {
+    std::error_code ec;
+    if (fs::exists(partial, ec) && fs::file_size(partial, ec) > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  const std::string log = ReadFile(dir / "log");
+  if (WEXITSTATUS(status) == 130) {
+    EXPECT_NE(log.find("run the same command again to resume"), std::string::npos) << log;
+    EXPECT_TRUE(fs::exists(partial));
+    EXPECT_FALSE(fs::exists(out / "summary.json"));
+  } else {
+    EXPECT_EQ(WEXITSTATUS(status), 0) << log;  // it finished before the signal arrived
+  }
+  const auto r = RunCommand(Small(out, 4) + " --local straight --envs 3 --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"summary.json", "episodes.csv", "table.md"})
+    EXPECT_EQ(ReadFile(dir / "whole" / f), ReadFile(out / f)) << f;
+}
+
+TEST(EvalCli, TrajectoriesAndRenderEpisode) {
+  const fs::path dir = testing::TempDir("eval_cli_traj");
+  const auto r = RunCommand(Small(dir / "t", 1) + " --local straight --trajectories --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_TRUE(fs::exists(dir / "t" / "trajectories.h5"));
+  const auto v = RunCommand(kBin + " render-episode " + (dir / "t" / "trajectories.h5").string() +
+                            " --episode 3 --every 10 --px 2 --out " + (dir / "frames").string());
+  ASSERT_EQ(v.status, 0) << v.output;
+  EXPECT_TRUE(fs::exists(dir / "frames" / "frame_00000.png"));
+  EXPECT_NE(v.output.find("episode 3 (proc:4:16"), std::string::npos) << v.output;
+  const auto bad = RunCommand(kBin + " render-episode " + (dir / "t" / "trajectories.h5").string() +
+                              " --episode 99 --out " + (dir / "frames").string());
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("no such episode"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace socnav
