@@ -34,6 +34,7 @@ add_compile_definitions(SOCNAV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_subdirectory(core)
 add_subdirectory(envs)
 add_subdirectory(engine)
+add_subdirectory(learner)
 add_subdirectory(apps/socnav)
 
 include(CTest)

@@ -10,5 +10,6 @@ add_executable(socnav
   cmd_render_episode.cc
   cmd_bench_env.cc
   cmd_bench_dwa.cc
+  cmd_bench_learner.cc
 )
-target_link_libraries(socnav PRIVATE socnav_engine CLI11::CLI11)
+target_link_libraries(socnav PRIVATE socnav_engine socnav_learner CLI11::CLI11)

@@ -302,6 +302,7 @@ void AddBenchCommands(CLI::App& root, Runner* run) {
   AddBenchPlanCommand(bench, run);
   AddBenchEnvCommand(bench, run);
   AddBenchDwaCommand(bench, run);
+  AddBenchLearnerCommand(bench, run);
 }
 
 }  // namespace socnav::cli

@@ -34,5 +34,6 @@ void AddEvalCommand(CLI::App& root, Runner* run);
 void AddRenderEpisodeCommand(CLI::App& root, Runner* run);
 void AddBenchEnvCommand(CLI::App* bench, Runner* run);
 void AddBenchDwaCommand(CLI::App* bench, Runner* run);
+void AddBenchLearnerCommand(CLI::App* bench, Runner* run);
 
 }  // namespace socnav::cli

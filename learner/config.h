@@ -1,0 +1,106 @@
+#pragma once
+// The learner's configuration (`learner` and `replay` sections), torch-free so the training
+// loop, the CLI and the checkpoint header can read it without compiling torch. Defaults are the
+// paper's SAC values (../shared/docs/protocol.md, "SAC") except the encoder (see learner/sac.h).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+namespace socnav {
+
+// The observation a learner is built for: two map_cells x map_cells uint8 ego maps (0 when the
+// observation has no maps) and a float vector (envs/sensor.h).
+struct ObsSpec {
+  int map_cells = 100;
+  int vector_size = 26;
+  int64_t map_bytes() const { return int64_t(map_cells) * map_cells; }
+  bool operator==(const ObsSpec&) const = default;
+};
+
+// Parameters of the `rays` encoder: rays cast from the robot through the ego maps.
+struct RaysConfig {
+  int count = 45;           // rays, equally spaced over fov_deg (both ends included)
+  double fov_deg = 90.0;    // the sensor's field of view; nothing is known outside it
+  double range_m = 5.0;     // ranges are normalised by this and saturate at it
+  double cell_m = 0.1;      // ego map resolution
+  template <class V> void Visit(V& v) {
+    v.Field("count", count, Range{1, 1024});
+    v.Field("fov_deg", fov_deg, Range{1.0, 360.0});
+    v.Field("range_m", range_m, Range{0.1, 100.0});
+    v.Field("cell_m", cell_m, Range{0.001, 10.0});
+  }
+};
+
+struct SacConfig {
+  // Observation encoder: "rays" (ranges along rays, no learned encoder), "cnn" (strided CNN over
+  // both maps), "paper" (the paper's per-map CNN, for parity; too slow to train on a CPU),
+  // "vector" (the vector observation only; for tests and ablations).
+  std::string encoder = "rays";
+  std::string device = "cpu";   // "cpu" or "cuda" (refused with a message when unavailable)
+  int torch_threads = 1;        // torch intra-op threads (inter-op: 1); OpenBLAS is set to 1
+  uint64_t seed = 0;            // initial weights and the policy's noise streams
+  double gamma = 0.99;
+  double tau = 0.005;           // Polyak factor of the target critics (and target encoder)
+  int batch_size = 256;
+  std::vector<int> hidden = {256, 256};  // actor and each critic
+  int feature_dim = 256;        // output of the learned map encoders (cnn, paper)
+  double actor_lr = 3e-4;
+  double critic_lr = 3e-4;      // critics and the encoder
+  double alpha_lr = 3e-4;
+  double init_alpha = 1.0;      // log alpha starts at log(init_alpha); the paper's log alpha 0
+  bool auto_entropy = true;
+  double target_entropy = -2.0;  // -|A|
+  double log_std_min = -20.0;
+  double log_std_max = 2.0;
+  bool freeze_encoder = false;  // the reference's frozen random encoder (not in any optimiser)
+  RaysConfig rays;
+  template <class V> void Visit(V& v) {
+    v.Field("encoder", encoder, OneOf{{"rays", "cnn", "paper", "vector"}});
+    v.Field("device", device, OneOf{{"cpu", "cuda"}});
+    v.Field("torch_threads", torch_threads, Range{1, 256});
+    v.Field("seed", seed);
+    v.Field("gamma", gamma, Range{0.0, 1.0});
+    v.Field("tau", tau, Range{0.0, 1.0});
+    v.Field("batch_size", batch_size, Range{1, 1 << 20});
+    v.Field("hidden", hidden, Range{1, 1 << 16});
+    v.Field("feature_dim", feature_dim, Range{1, 1 << 16});
+    v.Field("actor_lr", actor_lr, Range{0.0, 1.0});
+    v.Field("critic_lr", critic_lr, Range{0.0, 1.0});
+    v.Field("alpha_lr", alpha_lr, Range{0.0, 1.0});
+    v.Field("init_alpha", init_alpha, Range{1e-8, 1e3});
+    v.Field("auto_entropy", auto_entropy);
+    v.Field("target_entropy", target_entropy, Range{-100.0, 100.0});
+    v.Field("log_std_min", log_std_min, Range{-50.0, 10.0});
+    v.Field("log_std_max", log_std_max, Range{-50.0, 10.0});
+    v.Field("freeze_encoder", freeze_encoder);
+    v.Field("rays", rays);
+  }
+};
+
+struct ReplayConfig {
+  int64_t capacity = 1'500'000;  // transitions
+  // "uniform", or "reward_type": the paper's fixed priorities by what the transition was.
+  std::string sampling = "uniform";
+  double priority_collision = 4.0;  // a pedestrian collision
+  double priority_near_ped = 3.5;   // a visible pedestrian within near_ped_m after the step
+  double priority_other = 2.5;
+  double near_ped_m = 1.0;          // the reward's ped_avoidance_radius_m
+  // Ended-episode observations kept (the next observation of a terminal transition);
+  // 0: derived, capacity / 16 + 64 (episodes end at least every few dozen steps on average).
+  int64_t final_capacity = 0;
+  uint64_t seed = 0;                // the sampling stream
+  template <class V> void Visit(V& v) {
+    v.Field("capacity", capacity, Range{1, 1e10});
+    v.Field("sampling", sampling, OneOf{{"uniform", "reward_type"}});
+    v.Field("priority_collision", priority_collision, Range{0.0, 1e6});
+    v.Field("priority_near_ped", priority_near_ped, Range{0.0, 1e6});
+    v.Field("priority_other", priority_other, Range{0.0, 1e6});
+    v.Field("near_ped_m", near_ped_m, Range{0.0, 100.0});
+    v.Field("final_capacity", final_capacity, Range{0, 1e10});
+    v.Field("seed", seed);
+  }
+};
+
+}  // namespace socnav

@@ -1,0 +1,573 @@
+#include "learner/replay.h"
+
+#include <unistd.h>
+
+#include <array>
+#include <cassert>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/rng.h"
+
+namespace socnav {
+namespace {
+
+constexpr char kReplayMagic[8] = {'S', 'N', 'R', 'E', 'P', 'L', 'A', 'Y'};
+constexpr uint32_t kReplayVersion = 1;
+constexpr uint64_t kSampleStream = 0x5a3b1e;
+constexpr uint8_t kFlagTerminated = 1, kFlagTruncated = 2;
+
+int64_t LocalBytes(const ObsSpec& s) { return (s.map_bytes() + 3) / 4; }
+int64_t PedBytes(const ObsSpec& s) { return (s.map_bytes() + 7) / 8; }
+// One pending row per env beyond the capacity: the observation whose transition is not known
+// yet. With capacity >= num_envs a pending row is never overwritten before its Add.
+int64_t RowsOf(const ReplayConfig& c, int num_envs) { return c.capacity + int64_t(num_envs); }
+int64_t FinalsOf(const ReplayConfig& c, int num_envs) {
+  const int64_t f = c.final_capacity > 0 ? c.final_capacity : c.capacity / 16 + 64;
+  return std::max<int64_t>(f, 2 * int64_t(num_envs));
+}
+// Bytes of one observation and of the per-row bookkeeping (the layout of Store).
+int64_t ObsBytes(const ObsSpec& s) {
+  return LocalBytes(s) + PedBytes(s) + int64_t(s.vector_size) * 4;
+}
+constexpr int64_t kRowExtraBytes = 2 * 4 + 4 + 1 + 1 + 8 + 8 + 4 + 4;  // action..pos, members
+constexpr int64_t kFinalExtraBytes = 8 + 8;
+
+std::string GiB(int64_t bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f GiB", double(bytes) / double(1LL << 30));
+  return buf;
+}
+
+// Lookup tables: one packed byte to its 4 local-map codes or 8 pedestrian bits.
+struct UnpackTables {
+  std::array<uint32_t, 256> local;
+  std::array<uint64_t, 256> ped;
+  UnpackTables() {
+    for (int b = 0; b < 256; ++b) {
+      uint8_t c[4], p[8];
+      for (int i = 0; i < 4; ++i) c[i] = uint8_t((b >> (2 * i)) & 3);
+      for (int i = 0; i < 8; ++i) p[i] = uint8_t((b >> i) & 1);
+      std::memcpy(&local[size_t(b)], c, 4);
+      std::memcpy(&ped[size_t(b)], p, 8);
+    }
+  }
+};
+const UnpackTables& Tables() {
+  static const UnpackTables t;
+  return t;
+}
+
+// Streaming 64-bit checksum of everything written or read.
+class Hasher {
+ public:
+  void Update(const void* data, size_t n) {
+    const uint8_t* p = static_cast<const uint8_t*>(data);
+    for (; n >= 8; n -= 8, p += 8) {
+      uint64_t w;
+      std::memcpy(&w, p, 8);
+      h_ = (h_ ^ w) * 0x100000001b3ULL;
+      h_ ^= h_ >> 29;
+    }
+    for (; n > 0; --n, ++p) h_ = (h_ ^ *p) * 0x100000001b3ULL;
+  }
+  uint64_t value() const { return Mix64(h_); }
+
+ private:
+  uint64_t h_ = 0xcbf29ce484222325ULL;
+};
+
+class Writer {
+ public:
+  explicit Writer(const std::string& path) : path_(path), out_(path, std::ios::binary) {
+    if (!out_) throw InputError(path, std::string("cannot write: ") + std::strerror(errno));
+  }
+  void Put(const void* data, size_t n) {
+    hash_.Update(data, n);
+    out_.write(static_cast<const char*>(data), std::streamsize(n));
+  }
+  template <class T>
+  void Put(const T& v) { Put(&v, sizeof v); }
+  void Finish() {
+    const uint64_t h = hash_.value();
+    out_.write(reinterpret_cast<const char*>(&h), 8);
+    out_.flush();
+    if (!out_) throw InputError(path_, "write failed");
+    out_.close();
+  }
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+  Hasher hash_;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::filesystem::path& path) : path_(path.string()) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw InputError(path_, "no such file");
+    in_.open(path, std::ios::binary);
+    if (!in_) throw InputError(path_, std::string("cannot open: ") + std::strerror(errno));
+  }
+  void Get(void* data, size_t n) {
+    in_.read(static_cast<char*>(data), std::streamsize(n));
+    if (size_t(in_.gcount()) != n) throw InputError(path_, "truncated replay file");
+    hash_.Update(data, n);
+  }
+  template <class T>
+  T Get() {
+    T v;
+    Get(&v, sizeof v);
+    return v;
+  }
+  void CheckHash() {
+    const uint64_t want = hash_.value();
+    uint64_t got = 0;
+    in_.read(reinterpret_cast<char*>(&got), 8);
+    if (in_.gcount() != 8) throw InputError(path_, "truncated replay file (no checksum)");
+    if (got != want) throw InputError(path_, "replay checksum mismatch: the file is corrupt");
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  std::ifstream in_;
+  Hasher hash_;
+};
+
+}  // namespace
+
+void PackLocalMap(const uint8_t* codes, int64_t cells, uint8_t* packed) {
+  const int64_t full = cells / 4;
+  for (int64_t i = 0; i < full; ++i) {
+    const uint8_t* c = codes + 4 * i;
+    packed[i] = uint8_t((c[0] & 3) | (c[1] & 3) << 2 | (c[2] & 3) << 4 | (c[3] & 3) << 6);
+  }
+  if (cells % 4) {
+    uint8_t b = 0;
+    for (int64_t j = 0; j < cells % 4; ++j) b |= uint8_t((codes[4 * full + j] & 3) << (2 * j));
+    packed[full] = b;
+  }
+}
+
+void UnpackLocalMap(const uint8_t* packed, int64_t cells, uint8_t* codes) {
+  const auto& t = Tables().local;
+  const int64_t full = cells / 4;
+  for (int64_t i = 0; i < full; ++i) std::memcpy(codes + 4 * i, &t[packed[i]], 4);
+  for (int64_t j = 0; j < cells % 4; ++j) codes[4 * full + j] = (packed[full] >> (2 * j)) & 3;
+}
+
+void PackPedMap(const uint8_t* bits, int64_t cells, uint8_t* packed) {
+  const int64_t full = cells / 8;
+  for (int64_t i = 0; i < full; ++i) {
+    const uint8_t* c = bits + 8 * i;
+    uint8_t b = 0;
+    for (int j = 0; j < 8; ++j) b |= uint8_t((c[j] != 0) << j);
+    packed[i] = b;
+  }
+  if (cells % 8) {
+    uint8_t b = 0;
+    for (int64_t j = 0; j < cells % 8; ++j) b |= uint8_t((bits[8 * full + j] != 0) << j);
+    packed[full] = b;
+  }
+}
+
+void UnpackPedMap(const uint8_t* packed, int64_t cells, uint8_t* bits) {
+  const auto& t = Tables().ped;
+  const int64_t full = cells / 8;
+  for (int64_t i = 0; i < full; ++i) std::memcpy(bits + 8 * i, &t[packed[i]], 8);
+  for (int64_t j = 0; j < cells % 8; ++j) bits[8 * full + j] = (packed[full] >> j) & 1;
+}
+
+ObsSpec ObsSpecOf(const BatchEnv& env) { return {env.map_cells(), kVectorObsSize}; }
+ObsView CurrentObs(const BatchEnv& env) {
+  return {env.local_maps(), env.ped_maps(), env.vector_obs()};
+}
+ObsView FinalObs(const BatchEnv& env) {
+  return {env.final_local_maps(), env.final_ped_maps(), env.final_vector_obs()};
+}
+
+void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, double ped_dist_scale_m,
+                         uint8_t* kinds) {
+  const int n = env.num_envs();
+  for (int e = 0; e < n; ++e) {
+    if (env.info()[e] & kInfoPedCollision) {
+      kinds[e] = kKindCollision;
+      continue;
+    }
+    const bool ended = env.terminated()[e] || env.truncated()[e];
+    const float* v = (ended ? env.final_vector_obs() : env.vector_obs()) + e * kVectorObsSize;
+    // The nearest pedestrian comes first; its flag says whether one is visible.
+    const float flag = v[kObsPedOffset + 3];
+    const double d = (double(v[kObsPedOffset]) + 1.0) * 0.5 * ped_dist_scale_m;
+    kinds[e] = flag > 0 && d <= config.near_ped_m ? kKindNearPed : kKindOther;
+  }
+}
+
+void ReplayBatch::Resize(int batch, const ObsSpec& spec) {
+  size = batch;
+  const size_t m = size_t(batch) * size_t(spec.map_bytes());
+  const size_t v = size_t(batch) * size_t(spec.vector_size);
+  local_maps.resize(m);
+  ped_maps.resize(m);
+  next_local_maps.resize(m);
+  next_ped_maps.resize(m);
+  vector_obs.resize(v);
+  next_vector_obs.resize(v);
+  actions.resize(size_t(batch) * 2);
+  rewards.resize(size_t(batch));
+  terminated.resize(size_t(batch));
+  kinds.resize(size_t(batch));
+}
+
+// Flat arrays, allocated uninitialised so that untouched capacity costs no resident memory.
+struct ReplayBuffer::Store {
+  template <class T>
+  static std::unique_ptr<T[]> Make(int64_t n) {
+    return std::make_unique_for_overwrite<T[]>(size_t(std::max<int64_t>(n, 1)));
+  }
+  std::unique_ptr<uint8_t[]> local, ped, flags, kind;
+  std::unique_ptr<float[]> vec, action, reward;
+  std::unique_ptr<int64_t[]> next;   // >= 0: row of the next observation; < 0: -(final slot + 1)
+  std::unique_ptr<uint64_t[]> serial;
+  std::unique_ptr<int32_t[]> pos;    // position in members_[kind], -1 when not a transition
+  std::unique_ptr<uint8_t[]> f_local, f_ped;
+  std::unique_ptr<float[]> f_vec;
+  std::unique_ptr<int64_t[]> f_owner;
+  std::unique_ptr<uint64_t[]> f_owner_serial;
+};
+
+int64_t ReplayBuffer::RequiredBytes(const ReplayConfig& config, const ObsSpec& spec,
+                                    int num_envs) {
+  return RowsOf(config, num_envs) * (ObsBytes(spec) + kRowExtraBytes) +
+         FinalsOf(config, num_envs) * (ObsBytes(spec) + kFinalExtraBytes);
+}
+
+int64_t ReplayBuffer::AvailableBytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  int64_t kb = 0;
+  std::string unit;
+  while (in >> key >> kb >> unit)
+    if (key == "MemAvailable:") return kb * 1024;
+  return -1;
+}
+
+ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int num_envs)
+    : config_(config), spec_(spec), num_envs_(num_envs) {
+  if (num_envs < 1) throw ConfigError("replay: needs at least one env");
+  if (config.capacity < num_envs)
+    throw ConfigError("replay.capacity=" + std::to_string(config.capacity) +
+                      " is below the number of envs (" + std::to_string(num_envs) + ")");
+  if (spec.map_cells < 0 || spec.vector_size < 1)
+    throw ConfigError("replay: bad observation spec");
+  rows_ = RowsOf(config, num_envs);
+  if (rows_ >= std::numeric_limits<int32_t>::max())
+    throw ConfigError("replay.capacity: at most 2,000,000,000 transitions");
+  finals_ = FinalsOf(config, num_envs);
+  local_bytes_ = LocalBytes(spec);
+  ped_bytes_ = PedBytes(spec);
+  const int64_t need = RequiredBytes(config, spec, num_envs);
+  const int64_t avail = AvailableBytes();
+  if (avail >= 0 && need > avail) {
+    const int64_t per = ObsBytes(spec) + kRowExtraBytes;
+    throw ConfigError("replay.capacity=" + std::to_string(config.capacity) + " needs " +
+                      GiB(need) + " (" + std::to_string(per) + " bytes per transition) but only " +
+                      GiB(avail) +
+                      " is available (MemAvailable); lower replay.capacity to at most " +
+                      std::to_string(std::max<int64_t>(0, avail * 8 / 10 / per)));
+  }
+  s_ = std::make_unique<Store>();
+  s_->local = Store::Make<uint8_t>(rows_ * local_bytes_);
+  s_->ped = Store::Make<uint8_t>(rows_ * ped_bytes_);
+  s_->vec = Store::Make<float>(rows_ * spec.vector_size);
+  s_->action = Store::Make<float>(rows_ * 2);
+  s_->reward = Store::Make<float>(rows_);
+  s_->flags = Store::Make<uint8_t>(rows_);
+  s_->kind = Store::Make<uint8_t>(rows_);
+  s_->next = Store::Make<int64_t>(rows_);
+  s_->serial = Store::Make<uint64_t>(rows_);
+  s_->pos = Store::Make<int32_t>(rows_);
+  s_->f_local = Store::Make<uint8_t>(finals_ * local_bytes_);
+  s_->f_ped = Store::Make<uint8_t>(finals_ * ped_bytes_);
+  s_->f_vec = Store::Make<float>(finals_ * spec.vector_size);
+  s_->f_owner = Store::Make<int64_t>(finals_);
+  s_->f_owner_serial = Store::Make<uint64_t>(finals_);
+  members_.resize(kNumTransitionKinds);
+  pending_row_.assign(size_t(num_envs), -1);
+  pending_serial_.assign(size_t(num_envs), 0);
+}
+
+ReplayBuffer::~ReplayBuffer() = default;
+
+std::string ReplayBuffer::Describe() const {
+  const int64_t bytes = RequiredBytes(config_, spec_, num_envs_);
+  std::ostringstream s;
+  s << "replay: " << config_.capacity << " transitions x "
+    << (ObsBytes(spec_) + kRowExtraBytes) << " bytes (maps packed 2+1 bits per cell) + "
+    << finals_ << " final observations = " << GiB(bytes) << ", sampling " << config_.sampling;
+  return s.str();
+}
+
+int64_t ReplayBuffer::size() const {
+  int64_t n = 0;
+  for (const auto& m : members_) n += int64_t(m.size());
+  return n;
+}
+
+void ReplayBuffer::Unlink(int64_t row) {
+  const int32_t p = s_->pos[row];
+  if (p < 0) return;
+  auto& list = members_[s_->kind[row]];
+  const int32_t last = list.back();
+  list[size_t(p)] = last;
+  s_->pos[last] = p;
+  list.pop_back();
+  s_->pos[row] = -1;
+}
+
+void ReplayBuffer::Link(int64_t row, int kind) {
+  s_->kind[row] = uint8_t(kind);
+  auto& list = members_[size_t(kind)];
+  s_->pos[row] = int32_t(list.size());
+  list.push_back(int32_t(row));
+}
+
+int64_t ReplayBuffer::NewRow(const ObsView& obs, int env) {
+  const int64_t row = row_writes_ % rows_;
+  // The oldest row goes; the transition before it (same env) went earlier, so none points here.
+  if (row_writes_ >= rows_) Unlink(row);
+  ++row_writes_;
+  const int64_t cells = spec_.map_bytes();
+  if (cells > 0) {
+    PackLocalMap(obs.local_maps + env * cells, cells, &s_->local[row * local_bytes_]);
+    PackPedMap(obs.ped_maps + env * cells, cells, &s_->ped[row * ped_bytes_]);
+  }
+  std::memcpy(&s_->vec[row * spec_.vector_size], obs.vector_obs + env * spec_.vector_size,
+              sizeof(float) * size_t(spec_.vector_size));
+  s_->pos[row] = -1;
+  s_->flags[row] = 0;
+  s_->serial[row] = ++serial_;
+  return row;
+}
+
+void ReplayBuffer::Start(const ObsView& obs) {
+  for (int e = 0; e < num_envs_; ++e) {
+    pending_row_[size_t(e)] = NewRow(obs, e);
+    pending_serial_[size_t(e)] = serial_;
+  }
+}
+
+void ReplayBuffer::Add(const float* actions, const float* rewards, const uint8_t* terminated,
+                       const uint8_t* truncated, const ObsView& obs, const ObsView& final_obs,
+                       const uint8_t* kinds) {
+  if (pending_row_[0] < 0) throw Error("replay: Add before Start");
+  const int64_t cells = spec_.map_bytes();
+  for (int e = 0; e < num_envs_; ++e) {
+    const int64_t row = pending_row_[size_t(e)];
+    const bool alive = s_->serial[row] == pending_serial_[size_t(e)];
+    const bool ended = terminated[e] || truncated[e];
+    if (alive) {
+      s_->action[2 * row] = actions[2 * e];
+      s_->action[2 * row + 1] = actions[2 * e + 1];
+      s_->reward[row] = rewards[e];
+      s_->flags[row] = uint8_t((terminated[e] ? kFlagTerminated : 0) |
+                               (truncated[e] ? kFlagTruncated : 0));
+    }
+    if (ended && alive) {
+      // The next observation is the final one; its slot's previous owner loses its transition.
+      const int64_t f = final_writes_++ % finals_;
+      if (final_writes_ > finals_) {
+        const int64_t owner = s_->f_owner[f];
+        if (s_->serial[owner] == s_->f_owner_serial[f]) Unlink(owner);
+      }
+      if (cells > 0) {
+        PackLocalMap(final_obs.local_maps + e * cells, cells, &s_->f_local[f * local_bytes_]);
+        PackPedMap(final_obs.ped_maps + e * cells, cells, &s_->f_ped[f * ped_bytes_]);
+      }
+      std::memcpy(&s_->f_vec[f * spec_.vector_size], final_obs.vector_obs + e * spec_.vector_size,
+                  sizeof(float) * size_t(spec_.vector_size));
+      s_->f_owner[f] = row;
+      s_->f_owner_serial[f] = s_->serial[row];
+      s_->next[row] = -(f + 1);
+    }
+    const int64_t next = NewRow(obs, e);
+    pending_row_[size_t(e)] = next;
+    pending_serial_[size_t(e)] = serial_;
+    if (!alive) continue;
+    if (!ended) s_->next[row] = next;
+    Link(row, kinds ? std::min<int>(kinds[e], kNumTransitionKinds - 1) : kKindOther);
+    ++added_;
+  }
+}
+
+void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps) {
+  const int64_t total = size();
+  if (total <= 0) throw Error("replay: Sample from an empty buffer");
+  out->Resize(batch, spec_);
+  Rng rng(config_.seed, kSampleStream, uint64_t(sample_calls_++));
+  // Class weights: counts (uniform) or counts x priority (the paper's reward-type priorities).
+  double w[kNumTransitionKinds];
+  const double prio[kNumTransitionKinds] = {config_.priority_other, config_.priority_near_ped,
+                                            config_.priority_collision};
+  double wsum = 0;
+  for (int k = 0; k < kNumTransitionKinds; ++k) {
+    w[k] = double(members_[size_t(k)].size()) *
+           (config_.sampling == "uniform" ? 1.0 : prio[k]);
+    wsum += w[k];
+  }
+  if (!(wsum > 0)) throw Error("replay: every stored transition has priority 0");
+  const int64_t cells = spec_.map_bytes();
+  const int vs = spec_.vector_size;
+  for (int b = 0; b < batch; ++b) {
+    double u = rng.Uniform() * wsum;
+    int k = -1;
+    for (int j = 0; j < kNumTransitionKinds; ++j) {
+      if (!(w[j] > 0)) continue;
+      k = j;
+      if (u < w[j]) break;
+      u -= w[j];
+    }
+    const auto& list = members_[size_t(k)];
+    const int64_t row = list[size_t(rng.Below(list.size()))];
+    const int64_t next = s_->next[row];
+    const int64_t f = next < 0 ? -next - 1 : -1;
+    if (cells > 0 && maps) {
+      UnpackLocalMap(&s_->local[row * local_bytes_], cells, &out->local_maps[size_t(b * cells)]);
+      UnpackPedMap(&s_->ped[row * ped_bytes_], cells, &out->ped_maps[size_t(b * cells)]);
+      const uint8_t* nl = f >= 0 ? &s_->f_local[f * local_bytes_] : &s_->local[next * local_bytes_];
+      const uint8_t* np = f >= 0 ? &s_->f_ped[f * ped_bytes_] : &s_->ped[next * ped_bytes_];
+      UnpackLocalMap(nl, cells, &out->next_local_maps[size_t(b * cells)]);
+      UnpackPedMap(np, cells, &out->next_ped_maps[size_t(b * cells)]);
+    }
+    std::memcpy(&out->vector_obs[size_t(b * vs)], &s_->vec[row * vs], sizeof(float) * size_t(vs));
+    const float* nv = f >= 0 ? &s_->f_vec[f * vs] : &s_->vec[next * vs];
+    std::memcpy(&out->next_vector_obs[size_t(b * vs)], nv, sizeof(float) * size_t(vs));
+    out->actions[size_t(2 * b)] = s_->action[2 * row];
+    out->actions[size_t(2 * b + 1)] = s_->action[2 * row + 1];
+    out->rewards[size_t(b)] = s_->reward[row];
+    out->terminated[size_t(b)] = (s_->flags[row] & kFlagTerminated) ? 1 : 0;
+    out->kinds[size_t(b)] = uint8_t(k);
+  }
+}
+
+void ReplayBuffer::Save(const std::filesystem::path& path) const {
+  std::error_code ec;
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
+  const std::string tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  {
+    Writer w(tmp);
+    w.Put(kReplayMagic, 8);
+    w.Put(kReplayVersion);
+    const int64_t header[] = {spec_.map_cells, spec_.vector_size, config_.capacity, rows_,
+                              finals_, num_envs_, row_writes_, final_writes_, added_,
+                              sample_calls_, int64_t(serial_)};
+    w.Put(header, sizeof header);
+    w.Put(pending_row_.data(), pending_row_.size() * 8);
+    w.Put(pending_serial_.data(), pending_serial_.size() * 8);
+    for (const auto& m : members_) {
+      w.Put(int64_t(m.size()));
+      w.Put(m.data(), m.size() * 4);
+    }
+    // Only the rows written so far hold data.
+    const int64_t r = std::min(row_writes_, rows_), f = std::min(final_writes_, finals_);
+    const int64_t vs = spec_.vector_size;
+    w.Put(s_->local.get(), size_t(r * local_bytes_));
+    w.Put(s_->ped.get(), size_t(r * ped_bytes_));
+    w.Put(s_->vec.get(), size_t(r * vs * 4));
+    w.Put(s_->action.get(), size_t(r * 8));
+    w.Put(s_->reward.get(), size_t(r * 4));
+    w.Put(s_->flags.get(), size_t(r));
+    w.Put(s_->kind.get(), size_t(r));
+    w.Put(s_->next.get(), size_t(r * 8));
+    w.Put(s_->serial.get(), size_t(r * 8));
+    w.Put(s_->pos.get(), size_t(r * 4));
+    w.Put(s_->f_local.get(), size_t(f * local_bytes_));
+    w.Put(s_->f_ped.get(), size_t(f * ped_bytes_));
+    w.Put(s_->f_vec.get(), size_t(f * vs * 4));
+    w.Put(s_->f_owner.get(), size_t(f * 8));
+    w.Put(s_->f_owner_serial.get(), size_t(f * 8));
+    w.Finish();
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw InputError(path.string(), std::string("rename failed: ") + std::strerror(errno));
+  }
+}
+
+void ReplayBuffer::Load(const std::filesystem::path& path) {
+  Reader rd(path);
+  char magic[8];
+  rd.Get(magic, 8);
+  if (std::memcmp(magic, kReplayMagic, 8) != 0)
+    throw InputError(rd.path(), "not a socnav replay file");
+  const uint32_t version = rd.Get<uint32_t>();
+  if (version != kReplayVersion)
+    throw InputError(rd.path(), "replay format version " + std::to_string(version) +
+                                    ", this build reads " + std::to_string(kReplayVersion));
+  int64_t h[11];
+  rd.Get(h, sizeof h);
+  const char* names[] = {"map_cells", "vector_size", "replay.capacity", "rows", "finals",
+                         "num_envs"};
+  const int64_t mine[] = {spec_.map_cells, spec_.vector_size, config_.capacity, rows_, finals_,
+                          num_envs_};
+  for (int i = 0; i < 6; ++i)
+    if (h[i] != mine[i])
+      throw InputError(rd.path(), std::string("replay mismatch: ") + names[i] + " is " +
+                                      std::to_string(h[i]) + " in the file, " +
+                                      std::to_string(mine[i]) + " here");
+  // Counters go into locals first so a failed load leaves an empty, consistent buffer.
+  const int64_t row_writes = h[6], final_writes = h[7];
+  if (row_writes < 0 || final_writes < 0) throw InputError(rd.path(), "corrupt replay header");
+  auto fail_empty = [&](const std::string& why) {
+    for (auto& m : members_) m.clear();
+    row_writes_ = final_writes_ = added_ = sample_calls_ = 0;
+    serial_ = 0;
+    std::fill(pending_row_.begin(), pending_row_.end(), -1);
+    throw InputError(rd.path(), why);
+  };
+  try {
+    rd.Get(pending_row_.data(), pending_row_.size() * 8);
+    rd.Get(pending_serial_.data(), pending_serial_.size() * 8);
+    for (auto& m : members_) {
+      const int64_t n = rd.Get<int64_t>();
+      if (n < 0 || n > rows_) throw InputError(rd.path(), "corrupt replay member list");
+      m.resize(size_t(n));
+      rd.Get(m.data(), size_t(n) * 4);
+    }
+    const int64_t r = std::min(row_writes, rows_), f = std::min(final_writes, finals_);
+    const int64_t vs = spec_.vector_size;
+    rd.Get(s_->local.get(), size_t(r * local_bytes_));
+    rd.Get(s_->ped.get(), size_t(r * ped_bytes_));
+    rd.Get(s_->vec.get(), size_t(r * vs * 4));
+    rd.Get(s_->action.get(), size_t(r * 8));
+    rd.Get(s_->reward.get(), size_t(r * 4));
+    rd.Get(s_->flags.get(), size_t(r));
+    rd.Get(s_->kind.get(), size_t(r));
+    rd.Get(s_->next.get(), size_t(r * 8));
+    rd.Get(s_->serial.get(), size_t(r * 8));
+    rd.Get(s_->pos.get(), size_t(r * 4));
+    rd.Get(s_->f_local.get(), size_t(f * local_bytes_));
+    rd.Get(s_->f_ped.get(), size_t(f * ped_bytes_));
+    rd.Get(s_->f_vec.get(), size_t(f * vs * 4));
+    rd.Get(s_->f_owner.get(), size_t(f * 8));
+    rd.Get(s_->f_owner_serial.get(), size_t(f * 8));
+    rd.CheckHash();
+  } catch (const InputError& e) {
+    fail_empty(std::string(e.what()).substr(rd.path().size() + 2));
+  }
+  row_writes_ = row_writes;
+  final_writes_ = final_writes;
+  added_ = h[8];
+  sample_calls_ = h[9];
+  serial_ = uint64_t(h[10]);
+}
+
+}  // namespace socnav

@@ -1,0 +1,135 @@
+#pragma once
+// Soft Actor-Critic for the local planner (torch-free header; torch lives in learner/sac.cc).
+//
+// Networks. An observation encoder (SacConfig::encoder) feeds a tanh-squashed Gaussian actor
+// (log sigma clamped to [log_std_min, log_std_max]) and twin Q critics with Polyak-averaged
+// targets (the target encoder too, when the encoder has weights). The encoder learns through
+// the critic loss only; the actor reads its features detached. Automatic entropy tuning drives
+// the policy entropy to target_entropy (-|A| = -2). Adam for actor, critics (+ encoder) and
+// alpha. A transition that ended by the time limit bootstraps from its final observation
+// (replay: terminated = 0); success and collision do not (terminated = 1).
+//
+// Encoders ("rays" is the default: it learns the most per hour on these CPUs, see the README):
+//   rays    ranges along a fan of rays through the ego maps (learner/rays.h) + the vector; no
+//           learned encoder weights, so the actor and the critics see the same inputs.
+//   cnn     a strided CNN over both maps stacked as 2 channels (16c k8 s4, 32c k4 s2, 32c k3,
+//           linear -> feature_dim, LayerNorm, tanh) + the vector.
+//   paper   the paper's per-map CNN (conv 1->64 k5 s2, 64->64 k5, 64->32 k3 s2, linear -> 256)
+//           and per-part vector branches, fused to 256; for parity, too slow to train on a CPU.
+//   vector  the vector observation only.
+// Maps enter as uint8 codes and are decoded inside the encoder (local: free +1, unknown 0,
+// occupied -1; pedestrians 0/1).
+//
+// The training loop:
+//   ApplyTorchThreads(cfg.learner.torch_threads);
+//   SacLearner learner(cfg.learner, ObsSpecOf(env));          // or learner.Load(ckpt)
+//   auto policy = learner.MakePolicy();                        // for the collection thread
+//   collection: policy->Act(CurrentObs(env), env.num_envs(), false, env.actions());
+//   learner thread: replay.Sample(cfg.learner.batch_size, &batch); learner.Update(batch);
+//                   every K updates, under the loop's lock: learner.CopyPolicyTo(policy.get());
+//   learner.counters()["env_steps"] = ...; learner.Save(dir / "learner.ckpt");
+//   evaluation (`sac:<ckpt>`): SacPolicy::FromCheckpoint(ckpt)->Act(obs, n, true, actions).
+// A learner is used from one thread at a time; a SacPolicy may run on another thread while the
+// learner updates (they share no tensors).
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "learner/config.h"
+#include "learner/replay.h"
+
+namespace socnav {
+
+// Sets the torch intra-op threads to `threads`, the inter-op threads to 1 (once per process)
+// and OpenBLAS to 1 thread when libopenblas is loaded (threaded OpenBLAS beside torch's OpenMP
+// oversubscribes the cores; scripts also export OPENBLAS_NUM_THREADS=1), and makes glibc keep
+// freed large blocks (torch's per-update buffers) instead of unmapping them. Call it once at
+// start-up, before any torch work.
+void ApplyTorchThreads(int threads);
+bool CudaAvailable();
+
+struct SacLosses {
+  double critic = 0;     // sum of both critics' mean squared TD errors
+  double actor = 0;      // mean of alpha log pi - min Q
+  double alpha_loss = 0;
+  double alpha = 0;      // the alpha used in this update
+  double entropy = 0;    // mean -log pi of the sampled actions
+  double q_mean = 0;     // mean Q1 on the batch
+};
+
+// Inference only: the encoder and actor of a learner (a copy), e.g. for collection or `eval`.
+class SacPolicy {
+ public:
+  // Builds the networks the checkpoint's header describes and loads their weights. `device`
+  // "" uses the checkpoint's learner.device.
+  static std::unique_ptr<SacPolicy> FromCheckpoint(const std::filesystem::path& path,
+                                                   const std::string& device = "");
+  ~SacPolicy();
+  // Actions of n observations into actions[n, 2]: tanh(mean) when deterministic, else a sample
+  // (noise keyed by (seed, stream, call)).
+  void Act(const ObsView& obs, int n, bool deterministic, float* actions);
+  const SacConfig& config() const;
+  const ObsSpec& spec() const;
+  // The noise stream, so that collection is reproducible and resumable.
+  void set_noise(uint64_t stream, uint64_t calls);
+  uint64_t noise_calls() const;
+
+  struct Impl;
+
+ private:
+  explicit SacPolicy(std::unique_ptr<Impl> impl);
+  friend class SacLearner;
+  std::unique_ptr<Impl> impl_;
+};
+
+class SacLearner {
+ public:
+  // Resets torch's global seed to config.seed to draw the initial weights. Throws ConfigError
+  // for an encoder that does not fit the spec or an unavailable device.
+  SacLearner(const SacConfig& config, const ObsSpec& spec);
+  ~SacLearner();
+  SacLearner(const SacLearner&) = delete;
+  SacLearner& operator=(const SacLearner&) = delete;
+
+  // As SacPolicy::Act, with the learner's current networks.
+  void Act(const ObsView& obs, int n, bool deterministic, float* actions);
+  // One gradient step of the critics, the actor and alpha, then the Polyak update.
+  SacLosses Update(const ReplayBatch& batch);
+
+  std::unique_ptr<SacPolicy> MakePolicy() const;
+  void CopyPolicyTo(SacPolicy* policy) const;
+
+  // The whole learner state (networks, targets, optimisers, alpha, counters) in one file,
+  // written atomically: a header (format version, encoder, observation sizes, architecture
+  // digest, the config) and a checksum over everything. Load refuses a file that is not a
+  // learner checkpoint, is corrupt or truncated, or was built for another architecture or
+  // observation, saying what does not match; optimiser settings (learning rates) may differ.
+  void Save(const std::filesystem::path& path) const;
+  void Load(const std::filesystem::path& path);
+  std::string SaveToString() const;
+  void LoadFromString(const std::string& data, const std::string& source);
+
+  // Whether the encoder reads the maps (replay.Sample(..., learner.uses_maps()) skips them).
+  bool uses_maps() const;
+  int64_t updates() const;
+  double alpha() const;
+  int64_t num_parameters() const;
+  const SacConfig& config() const;
+  const ObsSpec& spec() const;
+  // Counters the training loop keeps with the learner (env steps, episodes, ...); saved and
+  // loaded with it.
+  std::map<std::string, int64_t>& counters();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// For tests: the actor's squashed-Gaussian sample for one observation, dim <= 8: the action
+// tanh(mean + exp(log_std) eps) into action[dim]; returns log pi(action).
+double SquashedGaussianSample(const float* mean, const float* log_std, const float* eps, int dim,
+                              float* action);
+
+}  // namespace socnav
