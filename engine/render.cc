@@ -5,6 +5,12 @@
 
 namespace socnav {
 
+Rgb Mix(Rgb a, Rgb b, double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  auto mix = [t](uint8_t u, uint8_t v) { return uint8_t(std::lround(u + (v - u) * t)); };
+  return {mix(a.r, b.r), mix(a.g, b.g), mix(a.b, b.b)};
+}
+
 Canvas::Canvas(const OccupancyGrid& grid, int px_per_cell, Rgb background)
     : origin_x_(grid.origin().x),
       origin_y_(grid.origin().y),
@@ -17,6 +23,30 @@ Canvas::Canvas(const OccupancyGrid& grid, int px_per_cell, Rgb background)
   image_.height = grid.height() * scale_;
   image_.channels = 3;
   image_.pixels.resize(size_t(image_.width) * image_.height * 3);
+  for (size_t i = 0; i < image_.pixels.size(); i += 3) {
+    image_.pixels[i] = background.r;
+    image_.pixels[i + 1] = background.g;
+    image_.pixels[i + 2] = background.b;
+  }
+}
+
+Canvas::Canvas(const OccupancyGrid& grid, CellWindow window, int px_per_cell, Rgb background)
+    : Canvas(grid, 1, background) {
+  const int x0 = std::clamp(window.x0, 0, grid.width());
+  const int y0 = std::clamp(window.y0, 0, grid.height());
+  const int x1 = std::clamp(window.x0 + window.width, x0, grid.width());
+  const int y1 = std::clamp(window.y0 + window.height, y0, grid.height());
+  cell_x0_ = x0;
+  cell_y0_ = y0;
+  grid_width_ = x1 - x0;
+  grid_height_ = y1 - y0;
+  origin_x_ = grid.origin().x + x0 * resolution_;
+  origin_y_ = grid.origin().y + y0 * resolution_;
+  const int side = std::max({1, grid_width_, grid_height_});
+  scale_ = px_per_cell > 0 ? px_per_cell : std::clamp(1000 / side, 1, 16);
+  image_.width = grid_width_ * scale_;
+  image_.height = grid_height_ * scale_;
+  image_.pixels.assign(size_t(image_.width) * image_.height * 3, 0);
   for (size_t i = 0; i < image_.pixels.size(); i += 3) {
     image_.pixels[i] = background.r;
     image_.pixels[i + 1] = background.g;
@@ -57,6 +87,8 @@ void Canvas::Shade(double px0, double py0, double px1, double py1, Rgb color, do
 }
 
 void Canvas::FillCell(int cx, int cy, Rgb color, double alpha) {
+  cx -= cell_x0_;
+  cy -= cell_y0_;
   if (cx < 0 || cy < 0 || cx >= grid_width_ || cy >= grid_height_) return;
   const int row0 = (grid_height_ - 1 - cy) * scale_, col0 = cx * scale_;
   for (int r = 0; r < scale_; ++r)
@@ -98,6 +130,20 @@ void Canvas::Ring(double x, double y, double radius_m, Rgb color, double width_p
   const double r = radius_m / resolution_ * scale_, half = std::max(0.5, width_px / 2);
   Shade(cx - r - half, cy - r - half, cx + r + half, cy + r + half, color, 1.0,
         [&](double px, double py) { return std::abs(std::hypot(px - cx, py - cy) - r) <= half; });
+}
+
+void Canvas::Wedge(double x, double y, double yaw, double angle_rad, double radius_m, Rgb color,
+                   double alpha) {
+  const double cx = PixelX(x), cy = PixelY(y);
+  const double r = radius_m / resolution_ * scale_;
+  // Pixel rows grow downward, so the heading's pixel direction flips its y.
+  const double ux = std::cos(yaw), uy = -std::sin(yaw), min_cos = std::cos(angle_rad / 2);
+  const bool full = angle_rad >= 2 * M_PI;
+  Shade(cx - r, cy - r, cx + r, cy + r, color, alpha, [&](double px, double py) {
+    const double dx = px - cx, dy = py - cy, d = std::hypot(dx, dy);
+    if (d > r) return false;
+    return full || d == 0 || (dx * ux + dy * uy) >= min_cos * d;
+  });
 }
 
 void Canvas::Segment(double ax, double ay, double bx, double by, Rgb color, double width_px) {

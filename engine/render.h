@@ -33,7 +33,21 @@ inline constexpr Rgb kWaypoint{10, 50, 150};
 inline constexpr Rgb kStart{20, 160, 60};
 inline constexpr Rgb kGoal{215, 30, 40};
 inline constexpr Rgb kPedestrian{230, 140, 20};
+// The planner picture (`maps render --planner`).
+inline constexpr Rgb kRobot{30, 90, 220};
+inline constexpr Rgb kRobotHeading{10, 30, 110};
+inline constexpr Rgb kFieldOfView{90, 150, 255};
+inline constexpr Rgb kHiddenPedestrian{165, 165, 170};
+inline constexpr Rgb kOutline{40, 30, 20};
+inline constexpr Rgb kOldPath{110, 110, 120};
+inline constexpr Rgb kNewPath{0, 150, 70};
+inline constexpr Rgb kCostLow{235, 205, 250};  // heat ramp of soft costs, low to high
+inline constexpr Rgb kCostHigh{125, 35, 185};
+inline constexpr Rgb kLethal{55, 0, 75};  // cells a planner may not enter
 }  // namespace colors
+
+// The colour a fraction t in [0, 1] of the way from a to b.
+Rgb Mix(Rgb a, Rgb b, double t);
 
 struct WorldPoint {
   double x = 0, y = 0;
@@ -41,10 +55,19 @@ struct WorldPoint {
 
 enum class MarkerShape { kCross, kSquare, kDiamond };
 
+// A rectangle of grid cells: x0 <= cx < x0 + width, y0 <= cy < y0 + height.
+struct CellWindow {
+  int x0 = 0, y0 = 0, width = 0, height = 0;
+};
+
 class Canvas {
  public:
   // px_per_cell 0: 4, reduced for large maps so the picture stays under about 2000 px a side.
   explicit Canvas(const OccupancyGrid& grid, int px_per_cell = 0, Rgb background = colors::kFree);
+  // Only `window` of the grid (clipped to it; a close-up), same frame and drawing calls.
+  // px_per_cell 0: up to 16, so the picture is about 1000 px a side.
+  Canvas(const OccupancyGrid& grid, CellWindow window, int px_per_cell = 0,
+         Rgb background = colors::kFree);
 
   int px_per_cell() const { return scale_; }
   const Image& image() const { return image_; }
@@ -61,6 +84,10 @@ class Canvas {
 
   void Disc(double x, double y, double radius_m, Rgb color, double alpha = 1.0);
   void Ring(double x, double y, double radius_m, Rgb color, double width_px = 1.5);
+  // A filled circular sector with apex (x, y), centred on `yaw`, `angle_rad` wide (a sensor's
+  // field of view; 2 pi or more: the full disc).
+  void Wedge(double x, double y, double yaw, double angle_rad, double radius_m, Rgb color,
+             double alpha = 1.0);
   void Line(double x0, double y0, double x1, double y1, Rgb color, double width_px = 1.5);
   void Polyline(const std::vector<WorldPoint>& points, Rgb color, double width_px = 1.5);
   // An arrow from (x, y) along `yaw` (from +x toward +y), `length_m` long.
@@ -77,8 +104,9 @@ class Canvas {
   void Blend(int px, int py, Rgb color, double alpha);
   void Segment(double ax, double ay, double bx, double by, Rgb color, double width_px);
 
-  double origin_x_, origin_y_, resolution_;
-  int grid_width_, grid_height_;
+  double origin_x_, origin_y_, resolution_;  // origin: the window's lower-left corner
+  int cell_x0_ = 0, cell_y0_ = 0;            // the window's first cell in the grid
+  int grid_width_, grid_height_;             // the window's size in cells
   int scale_;
   Image image_;
 };

@@ -206,7 +206,7 @@ void BatchEnv::Step() {
 #pragma omp parallel num_threads(threads_)
   {
     const int t = omp_get_thread_num();
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 4)
     for (int e = 0; e < num_envs_; ++e) {
       try {
         StepEnv(e, t);

@@ -1,5 +1,8 @@
 // socnav: one executable, subcommands for maps, planning, crowds, rollouts and benchmarks.
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdlib>
 #include <cstdio>
 #include <iostream>
 
@@ -26,8 +29,21 @@ void ParsePoint(const std::string& option, const std::string& text, double* x, d
 
 }  // namespace socnav::cli
 
+// The thread settings that must be in the environment before the OpenMP and BLAS runtimes start
+// (they read it when loaded, before main): waiting threads sleep instead of spinning, because a
+// spinning OpenMP thread on a shared 2-core machine (a learner thread, a build, another run)
+// slowed a 2-thread env step up to 10x in our measurements; OpenBLAS single-threaded beside
+// torch (performance-notes.md). An explicit setting in the environment is kept as it is.
+void EnsureThreadEnvironment(char** argv) {
+  bool changed = false;
+  if (!std::getenv("OMP_WAIT_POLICY")) changed |= setenv("OMP_WAIT_POLICY", "passive", 0) == 0;
+  if (!std::getenv("OPENBLAS_NUM_THREADS")) changed |= setenv("OPENBLAS_NUM_THREADS", "1", 0) == 0;
+  if (changed) execv("/proc/self/exe", argv);  // on failure, go on with the defaults
+}
+
 int main(int argc, char** argv) {
   using namespace socnav;
+  EnsureThreadEnvironment(argv);
   CLI::App app{"socnav: a batched engine for social-navigation training and evaluation"};
   app.require_subcommand(1);
   cli::Runner run;

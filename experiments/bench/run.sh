@@ -15,11 +15,11 @@ what="${1:-all}"
 record() {  # record <command...>: runs it, tags its JSON line
   local line
   line=$("$@")
-  /usr/bin/python3 - "$line" "$commit" "$machine" "$*" >>"$out" <<'PY'
+  /usr/bin/python3 - "$line" "$commit" "$machine" "$*" "$(cut -d' ' -f1 /proc/loadavg)" >>"$out" <<'PY'
 import json, sys, datetime
 j = json.loads(sys.argv[1])
 j.update(commit=sys.argv[2], machine=sys.argv[3], command=sys.argv[4].replace("build/apps/socnav/socnav", "socnav"),
-         date=datetime.date.today().isoformat())
+         date=datetime.date.today().isoformat(), loadavg_1min_after=float(sys.argv[5]))
 print(json.dumps(j, sort_keys=True))
 PY
   tail -n1 "$out"
@@ -28,6 +28,7 @@ PY
 if [[ $what == plan || $what == all ]]; then
   record $bin bench plan --json --plans 5000
   record $bin bench plan --json --plans 2000 --maps proc
+  record $bin bench plan --json --plans 2000 --planner ppp --peds 5
 fi
 if [[ $what == env || $what == all ]]; then
   for peds in 5 10; do
@@ -36,6 +37,10 @@ if [[ $what == env || $what == all ]]; then
     done
     record $bin bench env --envs 64 --threads 2 --peds $peds --steps 2000 --maps proc --json
   done
+  record $bin bench env --envs 64 --threads 2 --peds 5 --steps 2000 --maps train --planner ppp --json
+fi
+if [[ $what == dwa || $what == all ]]; then
+  record $bin bench dwa --json
 fi
 if [[ $what == kernels || $what == all ]]; then
   build/tests/bench_kernels --benchmark_filter='Orca|Sense' --benchmark_repetitions=3 \
