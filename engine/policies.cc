@@ -40,11 +40,24 @@ void ActTrivial(TrivialPolicy policy, BatchEnv& env, uint64_t seed, int64_t /*st
 }  // namespace socnav
 
 // The factory for every local planner name (engine/local_policy.h).
+#include <map>
+#include <mutex>
+
 #include "engine/dwa.h"
 #include "engine/local_policy.h"
+#include "engine/policy_registry.h"
 
 namespace socnav {
 namespace {
+
+std::mutex& RegistryMutex() {
+  static std::mutex mu;
+  return mu;
+}
+std::map<std::string, LocalPolicyFactory>& Registry() {
+  static std::map<std::string, LocalPolicyFactory> factories;
+  return factories;
+}
 
 class TrivialLocalPolicy : public LocalPolicy {
  public:
@@ -60,12 +73,32 @@ class TrivialLocalPolicy : public LocalPolicy {
 
 }  // namespace
 
+void RegisterLocalPolicyFactory(const std::string& prefix, LocalPolicyFactory factory) {
+  std::lock_guard<std::mutex> lock(RegistryMutex());
+  Registry()[prefix] = std::move(factory);
+}
+
 std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const WorldConfig& config,
                                              uint64_t seed) {
   if (spec == "random" || spec == "straight")
     return std::make_unique<TrivialLocalPolicy>(ParseTrivialPolicy(spec), spec, seed);
   if (spec == "dwa") return MakeDwaPolicy(DwaConfig{}, config);
-  throw UsageError("local planner '" + spec + "' is not one of: random, straight, dwa");
+  const size_t colon = spec.find(':');
+  if (colon != std::string::npos) {
+    const std::string prefix = spec.substr(0, colon);
+    LocalPolicyFactory factory;
+    {
+      std::lock_guard<std::mutex> lock(RegistryMutex());
+      auto it = Registry().find(prefix);
+      if (it != Registry().end()) factory = it->second;
+    }
+    if (factory) return factory(spec.substr(colon + 1), config, seed);
+    if (prefix == "sac")
+      throw UsageError("local planner '" + spec + "': sac:<checkpoint> needs the learner, which "
+                       "this program did not register");
+  }
+  throw UsageError("local planner '" + spec +
+                   "' is not one of: random, straight, dwa, sac:<checkpoint>");
 }
 
 }  // namespace socnav

@@ -6,6 +6,8 @@ add_library(socnav_learner
   rays.cc
   sac.cc
   bench.cc
+  train.cc
+  tb_writer.cc
 )
 target_link_libraries(socnav_learner PUBLIC socnav_engine PRIVATE ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
 # Torch's own flags (ABI, warnings) stay private to the library.

@@ -11,5 +11,6 @@ add_executable(socnav
   cmd_bench_env.cc
   cmd_bench_dwa.cc
   cmd_bench_learner.cc
+  cmd_train.cc
 )
 target_link_libraries(socnav PRIVATE socnav_engine socnav_learner CLI11::CLI11)

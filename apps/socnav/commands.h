@@ -32,6 +32,7 @@ void AddCrowdCommand(CLI::App& root, Runner* run);
 void AddRolloutCommand(CLI::App& root, Runner* run);
 void AddEvalCommand(CLI::App& root, Runner* run);
 void AddRenderEpisodeCommand(CLI::App& root, Runner* run);
+void AddTrainCommand(CLI::App& root, Runner* run);
 void AddBenchEnvCommand(CLI::App* bench, Runner* run);
 void AddBenchDwaCommand(CLI::App* bench, Runner* run);
 void AddBenchLearnerCommand(CLI::App* bench, Runner* run);

@@ -9,6 +9,7 @@
 #include "apps/socnav/commands.h"
 #include "core/config.h"
 #include "core/error.h"
+#include "learner/train.h"
 
 namespace socnav::cli {
 
@@ -54,6 +55,9 @@ int main(int argc, char** argv) {
   cli::AddRolloutCommand(app, &run);
   cli::AddEvalCommand(app, &run);
   cli::AddRenderEpisodeCommand(app, &run);
+  cli::AddTrainCommand(app, &run);
+  // `sac:<checkpoint>` as a local planner (eval, rollout): the engine cannot see learner/.
+  RegisterSacLocalPolicy();
   // An unknown first word gets a suggestion rather than CLI11's generic message.
   if (argc > 1 && argv[1][0] != '-') {
     std::vector<std::string> names;

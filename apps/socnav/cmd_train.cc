@@ -1,0 +1,118 @@
+// `socnav train <config.yaml> [key=value ...] [--out DIR] [--budget-steps N]
+// [--budget-minutes M] [--resume] [--quiet]`: SAC training (learner/train.h). Torch-free.
+#include <csignal>
+#include <cstdio>
+
+#include "apps/socnav/commands.h"
+#include "core/error.h"
+#include "learner/train.h"
+
+namespace socnav::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+
+extern "C" void OnTrainSignal(int sig) {
+  // Async-signal-safe only: the loop checkpoints when it sees the flag. A second signal ends
+  // the process the default way (the last complete checkpoint stays valid).
+  if (g_stop.load()) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_signal.store(sig);
+  g_stop.store(true);
+}
+
+struct TrainArgs {
+  std::vector<std::string> positional;  // config.yaml, then key=value overrides
+  std::string out;
+  int64_t budget_steps = -1;
+  double budget_minutes = -1;
+  bool resume = false, quiet = false;
+};
+
+int RunTrainCommand(const TrainArgs& args) {
+  std::string config_path;
+  std::vector<std::string> overrides;
+  for (const std::string& a : args.positional) {
+    if (a.find('=') != std::string::npos) {
+      overrides.push_back(a);
+    } else if (config_path.empty() && overrides.empty()) {
+      config_path = a;
+    } else {
+      throw UsageError("train: unexpected argument '" + a + "' (overrides are key.sub=value)");
+    }
+  }
+  if (config_path.empty())
+    throw UsageError("train: expected a config file first (e.g. configs/train/quick.yaml)");
+  if (!std::filesystem::is_regular_file(config_path))
+    throw InputError(config_path, "no such config file");
+  if (args.budget_steps < -1) throw UsageError("--budget-steps: must be at least 0");
+  if (args.budget_minutes < -1) throw UsageError("--budget-minutes: must be at least 0");
+  const TrainConfig config =
+      ResolveTrainConfig(LoadConfig<TrainConfig>(config_path, overrides), config_path);
+
+  TrainOptions options;
+  options.out_dir = args.out.empty() ? std::filesystem::path("runs") / config.train.name
+                                     : std::filesystem::path(args.out);
+  options.resume = args.resume;
+  options.budget_steps = args.budget_steps;
+  options.budget_minutes = args.budget_minutes;
+  options.progress = !args.quiet;
+  options.stop = &g_stop;
+
+  struct sigaction sa {};
+  sa.sa_handler = OnTrainSignal;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction old_int {
+  }, old_term{};
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  TrainResult result;
+  try {
+    result = RunTraining(config, options);
+  } catch (...) {
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    throw;
+  }
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+
+  std::printf("train: %s: %lld env steps, %lld updates, %lld episodes; last checkpoint %s",
+              options.out_dir.string().c_str(), (long long)result.env_steps,
+              (long long)result.updates, (long long)result.episodes,
+              result.last_checkpoint.string().c_str());
+  if (result.best_val_sr >= 0) std::printf("; best validation SR %.1f%%", result.best_val_sr);
+  std::printf("\n");
+  if (result.stopped) {
+    const int sig = g_signal.load();
+    std::fprintf(stderr, "train: %s; checkpoint saved; add --resume to the same command to go on\n",
+                 sig == SIGINT ? "interrupted" : sig == SIGTERM ? "terminated" : "stopped");
+    return sig ? 128 + sig : 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddTrainCommand(CLI::App& root, Runner* run) {
+  auto args = std::make_shared<TrainArgs>();
+  CLI::App* cmd = root.add_subcommand("train", "train the SAC local planner (runs/<name>/)");
+  cmd->add_option("args", args->positional,
+                  "config.yaml then key.sub=value overrides (e.g. configs/train/quick.yaml "
+                  "train.num_envs=16)");
+  cmd->add_option("--out", args->out, "run folder (default runs/<train.name or config stem>)");
+  cmd->add_option("--budget-steps", args->budget_steps,
+                  "stop at this many env steps in total (overrides train.budget_steps)");
+  cmd->add_option("--budget-minutes", args->budget_minutes,
+                  "stop after this many minutes (overrides train.budget_minutes)");
+  cmd->add_flag("--resume", args->resume,
+                "continue the run in the folder from its last checkpoint");
+  cmd->add_flag("--quiet", args->quiet, "no progress on stderr");
+  cmd->callback([args, run] { *run = [args] { return RunTrainCommand(*args); }; });
+}
+
+}  // namespace socnav::cli

@@ -1,0 +1,52 @@
+# The paper's RRL: SAC local planner trained with the episode's first waypoints as the only
+# global guidance (global.planner none), the RRL reward, 1-5 cooperative pedestrians per episode
+# on the train split. Two cores: collection and the learner each get one thread.
+#
+#   socnav train configs/train/rrl.yaml --budget-minutes 120        # -> runs/rrl/
+#   socnav train configs/train/rrl.yaml --budget-minutes 120 --resume
+#   socnav eval configs/eval/table1.yaml --local sac:runs/rrl/checkpoints/best.ckpt
+env:
+  scenes: proc           # generated floor plans; igibson when its maps are present
+  seed: 0
+  threads: 1
+crowd:
+  peds_min: 1
+  peds_max: 5
+  mode: coop
+reward:
+  preset: rrl
+episode:
+  max_steps: 500
+learner:
+  encoder: rays
+  device: cpu
+  torch_threads: 1
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+replay:
+  capacity: 1000000      # ~3.9 GB
+  sampling: uniform
+train:
+  num_envs: 32
+  updates_per_step: 0.02   # ~40 updates/s beside ~2,000 env steps/s on this machine
+  warmup_steps: 10000
+  epsilon_random: 0.0
+  log_interval: 20000
+  policy_sync_updates: 20
+  budget_steps: 0
+  budget_minutes: 120
+checkpoint:
+  interval_steps: 200000
+  keep_last: 3
+  replay: false
+validation:
+  interval_steps: 500000
+  episodes: 20
+  peds: [3]
+  modes: [coop]
+  seed: 1000
+  num_envs: 16
+global:
+  planner: none
+  mode: train

@@ -1,0 +1,7 @@
+# RRL with A* replanning during training (visible pedestrians as static discs).
+#   socnav train configs/train/rrl_astar.yaml --budget-minutes 120
+extends: rrl.yaml
+global:
+  planner: astar
+  mode: train
+  threads: 1

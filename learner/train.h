@@ -1,0 +1,162 @@
+#pragma once
+// The training engine behind `socnav train` (issue 5, "The training engine"); torch-free header.
+//
+//   TrainConfig config = LoadConfig<TrainConfig>("configs/train/quick.yaml", overrides);
+//   TrainOptions options;  options.out_dir = "runs/quick";
+//   TrainResult result = RunTraining(config, options);
+//
+// Threads. The calling thread collects: a BatchEnv (auto-reset, the training schedule) with a
+// Replanner in train mode, batched stochastic inference with a SacPolicy copy (random actions
+// during warm-up, the paper's epsilon-random option after it), transitions into the replay.
+// One learner thread samples the replay and updates the SacLearner, copying its weights into
+// the collection policy every train.policy_sync_updates updates. Three mutexes, never held
+// while waiting for another out of order: `mu` (counters, the hand-off condition variable),
+// `replay_mu` (Add vs Sample) and `learner_mu` (Update vs Save); `policy_mu` guards the copy.
+// The ratio: once the replay holds train.warmup_steps transitions, every collected transition
+// allows train.updates_per_step more updates; the learner waits when it is ahead, and
+// collection waits when the learner lags by more than a few batches' worth of updates, so the
+// ratio holds whatever the relative speeds.
+//
+// Run folder (options.out_dir): config.yaml (resolved), metrics.jsonl (one object per log
+// interval, appended on resume), checkpoints/ckpt-<env steps>/ {learner.ckpt, state.json,
+// replay.bin when checkpoint.replay}, checkpoints/latest (the newest folder's name),
+// checkpoints/best.ckpt + best.json (highest validation SR), val/<ckpt name>/ (the eval
+// outputs) and validation.jsonl (one line per validation with the pooled summary), and a
+// TensorBoard event file per session with the metrics' scalars (learner/tb_writer.h). A
+// checkpoint folder is written under a temporary name and renamed, so a crash
+// leaves either the old or the new one. Resume restores the networks, optimisers, alpha and
+// counters (and the replay with checkpoint.replay); envs restart fresh episodes on a seed
+// derived from the step count, and updates run asynchronously, so a resumed run continues the
+// counters and the learning, not bit-for-bit the same trajectory.
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "engine/replanner.h"
+#include "envs/batch_env.h"
+#include "learner/config.h"
+
+namespace socnav {
+
+struct TrainLoopConfig {
+  std::string name;               // run folder name under runs/; "" = the config file's stem
+  int num_envs = 32;
+  double updates_per_step = 0.02;  // SAC updates per collected env transition
+  int64_t warmup_steps = 10000;   // uniform random actions, and no update before the replay
+                                  // holds this many transitions
+  double epsilon_random = 0.0;    // after warm-up: a uniform random action with this probability
+  int64_t log_interval = 10000;   // env steps between metrics.jsonl lines
+  int policy_sync_updates = 20;   // updates between weight copies into the collection policy
+  int64_t budget_steps = 0;       // stop at this many env steps in total (0: no limit)
+  double budget_minutes = 0;      // stop after this much wall-clock time this session (0: none)
+  uint64_t seed = 0;              // random actions
+  template <class V> void Visit(V& v) {
+    v.Field("name", name);
+    v.Field("num_envs", num_envs, Range{1, 4096});
+    v.Field("updates_per_step", updates_per_step, Range{0.0, 100.0});
+    v.Field("warmup_steps", warmup_steps, Range{0, 1e12});
+    v.Field("epsilon_random", epsilon_random, Range{0.0, 1.0});
+    v.Field("log_interval", log_interval, Range{1, 1e12});
+    v.Field("policy_sync_updates", policy_sync_updates, Range{1, 1e9});
+    v.Field("budget_steps", budget_steps, Range{0, 1e15});
+    v.Field("budget_minutes", budget_minutes, Range{0.0, 1e7});
+    v.Field("seed", seed);
+  }
+};
+
+struct CheckpointConfig {
+  int64_t interval_steps = 100000;  // env steps between checkpoints (0: only at the end)
+  int keep_last = 3;
+  bool replay = false;              // also store the replay buffer (large: ~3.9 KB/transition)
+  template <class V> void Visit(V& v) {
+    v.Field("interval_steps", interval_steps, Range{0, 1e15});
+    v.Field("keep_last", keep_last, Range{1, 1e6});
+    v.Field("replay", replay);
+  }
+};
+
+// Validation through engine/eval (the `socnav eval` code path) on the val split of env.scenes:
+// `sac:<checkpoint>` acting deterministically, fixed episode keys.
+struct ValidationConfig {
+  int64_t interval_steps = 200000;  // env steps between validations (0: none)
+  int episodes = 10;                // per val scene, pedestrian count and mode
+  std::vector<int> peds = {3};
+  std::vector<std::string> modes = {"coop"};
+  uint64_t seed = 1000;
+  int num_envs = 16;
+  template <class V> void Visit(V& v) {
+    v.Field("interval_steps", interval_steps, Range{0, 1e15});
+    v.Field("episodes", episodes, Range{1, 1 << 20});
+    v.Field("peds", peds, Range{0, 62});
+    v.Field("modes", modes);
+    v.Field("seed", seed);
+    v.Field("num_envs", num_envs, Range{1, 4096});
+  }
+};
+
+// The whole config of `socnav train`. The training schedule's defaults: 1-5 cooperative
+// pedestrians per episode on the train split, one env thread and one torch thread (2 cores:
+// collection and the learner each get one).
+struct TrainConfig : WorldConfig {
+  SacConfig learner;
+  ReplayConfig replay;
+  TrainLoopConfig train;
+  CheckpointConfig checkpoint;
+  ValidationConfig validation;
+  GlobalPlannerConfig global;
+  TrainConfig() {
+    env.split = "train";
+    env.threads = 1;
+    crowd.peds_min = 1;
+    crowd.peds_max = 5;
+    crowd.mode = "coop";
+    replay.capacity = 200000;
+  }
+  template <class V> void Visit(V& v) {
+    WorldConfig::Visit(v);
+    v.Field("learner", learner);
+    v.Field("replay", replay);
+    v.Field("train", train);
+    v.Field("checkpoint", checkpoint);
+    v.Field("validation", validation);
+    v.Field("global", global);
+  }
+};
+
+struct TrainOptions {
+  std::filesystem::path out_dir;            // required
+  bool resume = false;                      // continue from checkpoints/latest
+  int64_t budget_steps = -1;                // >= 0: overrides train.budget_steps
+  double budget_minutes = -1;               // >= 0: overrides train.budget_minutes
+  bool progress = true;                     // the progress line on stderr
+  const std::atomic<bool>* stop = nullptr;  // set by a signal handler: checkpoint and return
+};
+
+struct TrainResult {
+  int64_t env_steps = 0, updates = 0, episodes = 0;
+  bool stopped = false;          // options.stop ended it (not the budget)
+  double best_val_sr = -1;       // -1: no validation ran
+  std::filesystem::path last_checkpoint;
+};
+
+// Validated copy with the derived values (global.mode "train", env.split "train", the name).
+TrainConfig ResolveTrainConfig(const TrainConfig& config, const std::string& config_path);
+
+// UsageError for a run folder that already holds checkpoints without options.resume, or
+// nothing to resume with it; ConfigError/InputError from the config, maps and checkpoints.
+TrainResult RunTraining(const TrainConfig& config, const TrainOptions& options);
+
+// Validation SR (percent) of a learner checkpoint via RunEval; writes the eval into out_dir.
+double ValidateCheckpoint(const TrainConfig& config, const std::filesystem::path& checkpoint,
+                          const std::filesystem::path& out_dir);
+
+// Makes MakeLocalPolicy accept "sac:<checkpoint>" (deterministic actions) through the engine's
+// factory hook (engine/policy_registry.h): the engine cannot depend on learner/, and a static
+// registrar in a static library would be dropped by the linker, so main() calls this once (and
+// ValidateCheckpoint does, for library users). Idempotent.
+void RegisterSacLocalPolicy();
+
+}  // namespace socnav

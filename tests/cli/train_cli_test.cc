@@ -1,0 +1,105 @@
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/files.h"
+#include "tests/test_util.h"
+
+namespace socnav {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::RunCommand;
+const std::string kBin = SOCNAV_BINARY;
+const std::string kQuick = std::string(SOCNAV_SOURCE_DIR) + "/configs/train/quick.yaml";
+
+// The quick preset made tiny: the vector encoder, small networks, short episodes.
+std::string Small(const fs::path& out) {
+  return kBin + " train " + kQuick +
+         " learner.encoder=vector learner.hidden=[32,32] learner.batch_size=32"
+         " replay.capacity=4000 train.num_envs=4 train.warmup_steps=200 train.log_interval=200"
+         " checkpoint.interval_steps=400 validation.interval_steps=400 validation.episodes=1"
+         " validation.num_envs=2 episode.max_steps=60 --out " +
+         out.string();
+}
+
+TEST(TrainCli, TrainsThenEvalsTheCheckpoint) {
+  const fs::path dir = testing::TempDir("train_cli_run");
+  const auto r = RunCommand(Small(dir / "run") + " --budget-steps 400");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("400 env steps"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("best validation SR"), std::string::npos) << r.output;
+  for (const char* f :
+       {"config.yaml", "metrics.jsonl", "checkpoints/latest", "checkpoints/best.ckpt"})
+    EXPECT_TRUE(fs::exists(dir / "run" / f)) << f;
+  // The same run folder again without --resume is refused.
+  const auto again = RunCommand(Small(dir / "run") + " --budget-steps 400");
+  EXPECT_EQ(again.status, 2) << again.output;
+  EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
+  // `socnav eval sac:<checkpoint>`.
+  const auto e = RunCommand(kBin + " eval " + std::string(SOCNAV_SOURCE_DIR) +
+                            "/configs/eval/quick.yaml episode.max_steps=60 --episodes 1 --peds 3"
+                            " --modes coop --quiet --local sac:" +
+                            (dir / "run" / "checkpoints" / "best.ckpt").string() + " --out " +
+                            (dir / "eval").string());
+  ASSERT_EQ(e.status, 0) << e.output;
+  EXPECT_TRUE(fs::exists(dir / "eval" / "summary.json"));
+}
+
+TEST(TrainCli, BadKeyAndMissingConfig) {
+  const fs::path dir = testing::TempDir("train_cli_bad");
+  const auto r = RunCommand(Small(dir / "run") + " train.num_env=3");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("num_envs"), std::string::npos) << r.output;
+  const auto m = RunCommand(kBin + " train /no/such.yaml");
+  EXPECT_EQ(m.status, 2) << m.output;
+  EXPECT_NE(m.output.find("no such config file"), std::string::npos) << m.output;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+}
+
+TEST(TrainCli, SigintCheckpointsAndResumeContinues) {
+  const fs::path dir = testing::TempDir("train_cli_sigint");
+  const fs::path out = dir / "run";
+  const std::string cmd = Small(out) + " validation.interval_steps=0 --budget-steps 1000000 > " +
+                          (dir / "log").string() + " 2>&1";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), (char*)nullptr);
+    _exit(127);
+  }
+  // Interrupt once collection is under way (the first metrics line).
+  const fs::path metrics = out / "metrics.jsonl";
+  for (int i = 0; i < 3000; ++i) {
+    std::error_code ec;
+    if (fs::exists(metrics, ec) && fs::file_size(metrics, ec) > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  const std::string log = ReadFile(dir / "log");
+  EXPECT_EQ(WEXITSTATUS(status), 130) << log;
+  EXPECT_NE(log.find("checkpoint saved"), std::string::npos) << log;
+  const std::string latest = ReadFile(out / "checkpoints" / "latest");
+  const auto state = nlohmann::json::parse(
+      ReadFile(out / "checkpoints" / latest.substr(0, latest.find('\n')) / "state.json"));
+  const int64_t steps = state["env_steps"].get<int64_t>();
+  EXPECT_GT(steps, 0);
+  // Resume with a budget just past where it stopped.
+  const auto r = RunCommand(Small(out) + " validation.interval_steps=0 --quiet --resume "
+                            "--budget-steps " + std::to_string(steps + 200));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find(std::to_string(steps + 200) + " env steps"), std::string::npos)
+      << r.output;
+}
+
+}  // namespace
+}  // namespace socnav

@@ -1,0 +1,316 @@
+#include "learner/train.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/files.h"
+#include "engine/local_policy.h"
+#include "learner/tb_writer.h"
+#include "tests/test_util.h"
+
+namespace socnav {
+namespace {
+namespace fs = std::filesystem;
+
+// A tiny, fast run: the vector encoder, small networks, short episodes, 4 envs.
+TrainConfig SmallConfig() {
+  const std::vector<std::string> overrides = {
+      "learner.encoder=vector", "learner.hidden=[32,32]", "learner.batch_size=32",
+      "replay.capacity=4000",   "train.num_envs=4",       "train.warmup_steps=200",
+      "train.updates_per_step=0.05", "train.log_interval=200", "train.policy_sync_updates=5",
+      "checkpoint.interval_steps=400", "checkpoint.keep_last=2",
+      "validation.interval_steps=400", "validation.episodes=1", "validation.num_envs=4",
+      "episode.max_steps=60",   "env.threads=1"};
+  return ResolveTrainConfig(LoadConfig<TrainConfig>("", overrides), "");
+}
+
+std::vector<nlohmann::json> ReadMetrics(const fs::path& dir) {
+  std::vector<nlohmann::json> lines;
+  std::ifstream in(dir / "metrics.jsonl");
+  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
+  return lines;
+}
+
+fs::path Latest(const fs::path& dir) {
+  std::string name = ReadFile(dir / "checkpoints" / "latest");
+  return dir / "checkpoints" / name.substr(0, name.find('\n'));
+}
+
+class TrainTest : public ::testing::Test {
+ protected:
+  // One short run shared by the tests (each run costs seconds).
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(socnav::testing::TempDir("train_run"));
+    TrainOptions options;
+    options.out_dir = *dir_;
+    options.budget_steps = 800;
+    options.progress = false;
+    first_ = new TrainResult(RunTraining(SmallConfig(), options));
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete first_;
+  }
+  static fs::path* dir_;
+  static TrainResult* first_;
+};
+fs::path* TrainTest::dir_ = nullptr;
+TrainResult* TrainTest::first_ = nullptr;
+
+TEST_F(TrainTest, ShortRunWritesConfigMetricsAndCheckpoints) {
+  const fs::path& dir = *dir_;
+  EXPECT_EQ(first_->env_steps, 800);
+  EXPECT_FALSE(first_->stopped);
+  // The ratio: 0.05 updates per transition collected once the replay held the 200 warm-up
+  // transitions (from the batch step that reached them: 604 transitions).
+  EXPECT_EQ(first_->updates, int64_t(0.05 * 604));
+  // The resolved config reads back as the same config.
+  const TrainConfig back = LoadConfig<TrainConfig>(dir / "config.yaml");
+  EXPECT_EQ(ConfigToYaml(back), ConfigToYaml(SmallConfig()));
+  // One metrics line per 200 env steps, with the documented keys.
+  const auto lines = ReadMetrics(dir);
+  ASSERT_EQ(lines.size(), 4u);
+  for (const char* k :
+       {"env_steps", "updates", "episodes", "sr", "co", "to", "psv", "mean_return", "critic_loss",
+        "actor_loss", "alpha", "entropy", "env_steps_per_s", "updates_per_s", "replan_requests",
+        "replan_applied", "replan_fallbacks", "replan_dropped"})
+    EXPECT_TRUE(lines.back().contains(k)) << k;
+  EXPECT_EQ(lines.back()["env_steps"].get<int64_t>(), 800);
+  EXPECT_TRUE(lines.front()["warmup"].get<bool>());
+  EXPECT_TRUE(lines.back()["critic_loss"].is_number());
+  // Checkpoints: the last 2 kept, the latest at 800 steps, the best by validation SR.
+  const fs::path latest = Latest(dir);
+  EXPECT_EQ(latest.filename().string(), "ckpt-000000000800");
+  EXPECT_TRUE(fs::exists(latest / "learner.ckpt"));
+  const auto state = nlohmann::json::parse(ReadFile(latest / "state.json"));
+  EXPECT_EQ(state["env_steps"].get<int64_t>(), 800);
+  EXPECT_TRUE(fs::exists(dir / "checkpoints" / "ckpt-000000000400"));
+  EXPECT_TRUE(fs::exists(dir / "checkpoints" / "best.ckpt"));
+  EXPECT_GE(first_->best_val_sr, 0.0);
+  EXPECT_TRUE(fs::exists(dir / "val" / "ckpt-000000000400" / "summary.json"));
+}
+
+// Reads TFRecords back, checking every length and CRC; returns the payloads.
+std::vector<std::string> ReadRecords(const std::string& data) {
+  std::vector<std::string> out;
+  size_t p = 0;
+  auto u32 = [&](size_t at) {
+    uint32_t v;
+    std::memcpy(&v, data.data() + at, 4);
+    return v;
+  };
+  while (p < data.size()) {
+    EXPECT_LE(p + 12, data.size());
+    if (p + 12 > data.size()) break;
+    uint64_t len;
+    std::memcpy(&len, data.data() + p, 8);
+    EXPECT_EQ(u32(p + 8), MaskedCrc32c(std::string_view(data.data() + p, 8)));
+    EXPECT_LE(p + 12 + len + 4, data.size());
+    if (p + 12 + len + 4 > data.size()) break;
+    const std::string payload = data.substr(p + 12, len);
+    EXPECT_EQ(u32(p + 12 + len), MaskedCrc32c(payload));
+    out.push_back(payload);
+    p += 12 + len + 4;
+  }
+  return out;
+}
+
+TEST(TensorBoardTest, Crc32cKnownValue) {
+  // The CRC-32C check value of "123456789" (RFC 3720, iSCSI).
+  EXPECT_EQ(Crc32c("123456789"), 0xe3069283u);
+}
+
+TEST_F(TrainTest, TensorBoardEventFileHasValidFraming) {
+  fs::path events;
+  for (const auto& e : fs::directory_iterator(*dir_))
+    if (e.path().filename().string().rfind("events.out.tfevents.", 0) == 0) events = e.path();
+  ASSERT_FALSE(events.empty());
+  const auto records = ReadRecords(ReadFile(events));
+  ASSERT_GT(records.size(), 10u);
+  EXPECT_NE(records[0].find("brain.Event:2"), std::string::npos);
+  bool sr = false, val = false;
+  for (const auto& r : records) {
+    sr |= r.find("train/sr") != std::string::npos;
+    val |= r.find("val/sr") != std::string::npos;
+  }
+  EXPECT_TRUE(sr);
+  EXPECT_TRUE(val);
+  // A scalar event decodes to the value written.
+  const std::string e = EncodeScalarEvent(1.5, 7, "x", 0.25f);
+  float v;
+  std::memcpy(&v, e.data() + e.size() - 4, 4);
+  EXPECT_EQ(v, 0.25f);
+}
+
+TEST_F(TrainTest, SacLocalPolicyActsFromTheBestCheckpoint) {
+  RegisterSacLocalPolicy();
+  const TrainConfig cfg = SmallConfig();
+  auto policy = MakeLocalPolicy("sac:" + (*dir_ / "checkpoints" / "best.ckpt").string(), cfg, 0);
+  BatchEnv env(cfg, 3);
+  env.Reset();
+  policy->Act(env, 0);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_GE(env.actions()[i], -1.0f);
+    EXPECT_LE(env.actions()[i], 1.0f);
+  }
+  EXPECT_THROW(MakeLocalPolicy("sac:/no/such.ckpt", cfg, 0), InputError);
+}
+
+TEST_F(TrainTest, RefusesAnExistingRunWithoutResume) {
+  TrainOptions options;
+  options.out_dir = *dir_;
+  options.progress = false;
+  options.budget_steps = 900;
+  EXPECT_THROW(RunTraining(SmallConfig(), options), UsageError);
+  options.out_dir = *dir_ / "fresh";
+  options.resume = true;
+  EXPECT_THROW(RunTraining(SmallConfig(), options), UsageError);
+}
+
+TEST(TrainResumeTest, ResumeContinuesTheCounters) {
+  const fs::path dir = socnav::testing::TempDir("train_resume");
+  TrainConfig cfg = SmallConfig();
+  cfg.validation.interval_steps = 0;
+  TrainOptions options;
+  options.out_dir = dir;
+  options.budget_steps = 400;
+  options.progress = false;
+  const TrainResult a = RunTraining(cfg, options);
+  options.resume = true;
+  options.budget_steps = 800;
+  const TrainResult b = RunTraining(cfg, options);
+  EXPECT_EQ(b.env_steps, 800);
+  EXPECT_GT(b.updates, a.updates);
+  EXPECT_GE(b.episodes, a.episodes);
+  // The ratio carries over; without checkpoint.replay the replay refills to warmup_steps
+  // before updates resume, so at most as many updates as an unbroken run.
+  EXPECT_LE(b.updates, int64_t(0.05 * 600) + 1);
+  const auto lines = ReadMetrics(dir);
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(lines[1]["env_steps"].get<int64_t>(), 400);
+  EXPECT_EQ(lines[2]["env_steps"].get<int64_t>(), 600);
+  EXPECT_GE(lines[2]["updates"].get<int64_t>(), a.updates);
+  EXPECT_GE(lines[2]["episodes"].get<int64_t>(), a.episodes);
+  fs::remove_all(dir);
+}
+
+TEST(TrainResumeTest, ResumeWithReplayRestoresIt) {
+  const fs::path dir = socnav::testing::TempDir("train_resume_replay");
+  TrainConfig cfg = SmallConfig();
+  cfg.validation.interval_steps = 0;
+  cfg.checkpoint.replay = true;
+  TrainOptions options;
+  options.out_dir = dir;
+  options.budget_steps = 400;
+  options.progress = false;
+  const TrainResult a = RunTraining(cfg, options);
+  EXPECT_TRUE(fs::exists(Latest(dir) / "replay.bin"));
+  options.resume = true;
+  options.budget_steps = 600;
+  const TrainResult b = RunTraining(cfg, options);
+  // The replay was full enough already: updates go on at once, at the ratio.
+  EXPECT_EQ(b.env_steps, 600);
+  EXPECT_EQ(b.updates, int64_t(0.05 * 404));
+  EXPECT_GT(b.updates, a.updates);
+  fs::remove_all(dir);
+}
+
+TEST(TrainResumeTest, StopFlagCheckpointsAndReturns) {
+  const fs::path dir = socnav::testing::TempDir("train_stop");
+  TrainConfig cfg = SmallConfig();
+  std::atomic<bool> stop{true};
+  TrainOptions options;
+  options.out_dir = dir;
+  options.budget_steps = 100000;
+  options.progress = false;
+  options.stop = &stop;
+  const TrainResult r = RunTraining(cfg, options);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_TRUE(fs::exists(Latest(dir) / "learner.ckpt"));
+  fs::remove_all(dir);
+}
+
+TEST(TrainConfigTest, BadKeyIsAClearError) {
+  try {
+    LoadConfig<TrainConfig>("", {"train.num_env=8"});
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("num_envs"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(LoadConfig<TrainConfig>("", {"train.updates_per_step=-1"}), ConfigError);
+  EXPECT_THROW(LoadConfig<TrainConfig>("", {"checkpoint.replays=true"}), ConfigError);
+}
+
+TEST(TrainConfigTest, PresetsLoad) {
+  for (const char* p : {"rrl", "rrl_astar", "rrl_ppp", "rl_baseline", "quick"}) {
+    const fs::path path =
+        fs::path(SOCNAV_SOURCE_DIR) / "configs" / "train" / (std::string(p) + ".yaml");
+    SCOPED_TRACE(path.string());
+    const TrainConfig c = ResolveTrainConfig(LoadConfig<TrainConfig>(path), path.string());
+    EXPECT_EQ(c.train.name, p);
+    EXPECT_EQ(c.global.mode, "train");
+  }
+  const fs::path dir = fs::path(SOCNAV_SOURCE_DIR) / "configs" / "train";
+  EXPECT_EQ(LoadConfig<TrainConfig>(dir / "rrl_ppp.yaml").global.planner, "ppp");
+  EXPECT_EQ(LoadConfig<TrainConfig>(dir / "rrl_astar.yaml").global.planner, "astar");
+  EXPECT_EQ(LoadConfig<TrainConfig>(dir / "rl_baseline.yaml").reward.preset, "rl_baseline");
+}
+
+TEST(TrainResumeTest, CorruptCheckpointIsRefused) {
+  const fs::path dir = socnav::testing::TempDir("train_corrupt");
+  TrainConfig cfg = SmallConfig();
+  cfg.validation.interval_steps = 0;
+  TrainOptions options;
+  options.out_dir = dir;
+  options.budget_steps = 200;
+  options.progress = false;
+  RunTraining(cfg, options);
+  const fs::path ckpt = Latest(dir) / "learner.ckpt";
+  std::string data = ReadFile(ckpt);
+  data[data.size() / 2] ^= 0x5a;
+  WriteFileAtomic(ckpt, data);
+  options.resume = true;
+  options.budget_steps = 400;
+  try {
+    RunTraining(cfg, options);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("learner.ckpt"), std::string::npos) << e.what();
+  }
+  // A truncated one too.
+  WriteFileAtomic(ckpt, ReadFile(ckpt).substr(0, 10));
+  EXPECT_THROW(RunTraining(cfg, options), InputError);
+  fs::remove_all(dir);
+}
+
+TEST(TrainResumeTest, MismatchedArchitectureIsRefused) {
+  const fs::path dir = socnav::testing::TempDir("train_mismatch");
+  TrainConfig cfg = SmallConfig();
+  cfg.validation.interval_steps = 0;
+  TrainOptions options;
+  options.out_dir = dir;
+  options.budget_steps = 200;
+  options.progress = false;
+  RunTraining(cfg, options);
+  cfg.learner.hidden = {64, 64};
+  options.resume = true;
+  options.budget_steps = 400;
+  try {
+    RunTraining(cfg, options);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("does not match"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace socnav
