@@ -11,21 +11,6 @@
 namespace socnav::cli {
 namespace {
 
-std::atomic<bool> g_stop{false};
-std::atomic<int> g_signal{0};
-
-extern "C" void OnStopSignal(int sig) {
-  // Only async-signal-safe work here: the loop sees the flag between steps. A second signal
-  // ends the process the default way.
-  if (g_stop.load()) {
-    std::signal(sig, SIG_DFL);
-    std::raise(sig);
-    return;
-  }
-  g_signal.store(sig);
-  g_stop.store(true);
-}
-
 struct EvalArgs {
   std::vector<std::string> positional;  // [config.yaml] then key=value overrides
   std::string local, global, peds, modes, scenes, out;
@@ -126,38 +111,18 @@ int RunEvalCommand(const EvalArgs& args) {
                         : std::filesystem::path(args.out);
   options.force = args.force;
   options.progress = !args.quiet;
-  options.stop = &g_stop;
   options.stop_after = args.stop_after;
-
-  struct sigaction sa {};
-  sa.sa_handler = OnStopSignal;
-  sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {
-  }, old_term{};
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
-  EvalResult result;
-  try {
-    result = RunEval(config, options);
-  } catch (...) {
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGTERM, &old_term, nullptr);
-    throw;
-  }
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
+  const StopSignals signals;
+  options.stop = signals.flag();
+  const EvalResult result = RunEval(config, options);
 
   if (!result.complete) {
-    const int sig = g_signal.load();
     std::fprintf(
         stderr,
         "eval: %s: %lld of %lld episodes saved in %s; run the same command again to resume\n",
-        sig == SIGINT    ? "interrupted"
-        : sig == SIGTERM ? "terminated"
-                         : "stopped",
-        (long long)result.done, (long long)result.total,
+        signals.Describe(), (long long)result.done, (long long)result.total,
         (options.out_dir / "episodes.partial.jsonl").string().c_str());
-    return sig ? 128 + sig : 3;
+    return signals.ExitStatus();
   }
   std::fprintf(stderr, "eval: wrote %s/{config.yaml,episodes.csv,summary.json,table.md%s}\n",
                options.out_dir.string().c_str(),

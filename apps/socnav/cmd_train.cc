@@ -10,21 +10,6 @@
 namespace socnav::cli {
 namespace {
 
-std::atomic<bool> g_stop{false};
-std::atomic<int> g_signal{0};
-
-extern "C" void OnTrainSignal(int sig) {
-  // Async-signal-safe only: the loop checkpoints when it sees the flag. A second signal ends
-  // the process the default way (the last complete checkpoint stays valid).
-  if (g_stop.load()) {
-    std::signal(sig, SIG_DFL);
-    std::raise(sig);
-    return;
-  }
-  g_signal.store(sig);
-  g_stop.store(true);
-}
-
 struct TrainArgs {
   std::vector<std::string> positional;  // config.yaml, then key=value overrides
   std::string out;
@@ -61,25 +46,9 @@ int RunTrainCommand(const TrainArgs& args) {
   options.budget_steps = args.budget_steps;
   options.budget_minutes = args.budget_minutes;
   options.progress = !args.quiet;
-  options.stop = &g_stop;
-
-  struct sigaction sa {};
-  sa.sa_handler = OnTrainSignal;
-  sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {
-  }, old_term{};
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
-  TrainResult result;
-  try {
-    result = RunTraining(config, options);
-  } catch (...) {
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGTERM, &old_term, nullptr);
-    throw;
-  }
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
+  const StopSignals signals;
+  options.stop = signals.flag();
+  const TrainResult result = RunTraining(config, options);
 
   std::printf("train: %s: %lld env steps, %lld updates, %lld episodes; last checkpoint %s",
               options.out_dir.string().c_str(), (long long)result.env_steps,
@@ -88,10 +57,9 @@ int RunTrainCommand(const TrainArgs& args) {
   if (result.best_val_sr >= 0) std::printf("; best validation SR %.1f%%", result.best_val_sr);
   std::printf("\n");
   if (result.stopped) {
-    const int sig = g_signal.load();
     std::fprintf(stderr, "train: %s; checkpoint saved; add --resume to the same command to go on\n",
-                 sig == SIGINT ? "interrupted" : sig == SIGTERM ? "terminated" : "stopped");
-    return sig ? 128 + sig : 3;
+                 signals.Describe());
+    return signals.ExitStatus();
   }
   return 0;
 }

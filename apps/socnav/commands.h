@@ -3,6 +3,9 @@
 // and, in the subcommand's callback, stores what to run in `*run`; main() runs it and turns
 // socnav::Error into one line on stderr and exit status 2.
 #include <CLI/CLI.hpp>
+#include <signal.h>
+
+#include <atomic>
 
 #include <functional>
 #include <string>
@@ -21,6 +24,22 @@ struct ConfigArgs {
   WorldConfig Load() const { return LoadConfig<WorldConfig>(config_path, overrides); }
 };
 void AddConfigArgs(CLI::App* cmd, ConfigArgs* args);
+
+// SIGINT and SIGTERM, while an object lives, set a flag that long runs (eval, train) poll between
+// steps so they can save what they have; a second signal ends the process the default way.
+class StopSignals {
+ public:
+  StopSignals();   // installs the handlers
+  ~StopSignals();  // restores the previous ones
+  const std::atomic<bool>* flag() const;
+  int signal() const;  // the signal that stopped the run, 0 if none
+  // "interrupted" (SIGINT), "terminated" (SIGTERM) or "stopped"; and the exit status to use.
+  const char* Describe() const;
+  int ExitStatus() const { return signal() ? 128 + signal() : 3; }
+
+ private:
+  struct sigaction old_int_ {}, old_term_{};
+};
 
 // Parses "X,Y" into two numbers; UsageError naming the option otherwise.
 void ParsePoint(const std::string& option, const std::string& text, double* x, double* y);

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdlib>
 #include <cstdio>
 #include <iostream>
@@ -17,6 +18,41 @@ void AddConfigArgs(CLI::App* cmd, ConfigArgs* args) {
   cmd->add_option("--config", args->config_path, "YAML config file (default: built-in defaults)")
       ->check(CLI::ExistingFile);
   cmd->add_option("overrides", args->overrides, "config overrides, key.sub=value");
+}
+
+namespace {
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+
+extern "C" void OnStopSignal(int sig) {
+  // Only async-signal-safe work here: the run sees the flag between steps.
+  if (g_stop.load()) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_signal.store(sig);
+  g_stop.store(true);
+}
+}  // namespace
+
+StopSignals::StopSignals() {
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int_);
+  sigaction(SIGTERM, &sa, &old_term_);
+}
+
+StopSignals::~StopSignals() {
+  sigaction(SIGINT, &old_int_, nullptr);
+  sigaction(SIGTERM, &old_term_, nullptr);
+}
+
+const std::atomic<bool>* StopSignals::flag() const { return &g_stop; }
+int StopSignals::signal() const { return g_signal.load(); }
+const char* StopSignals::Describe() const {
+  return signal() == SIGINT ? "interrupted" : signal() == SIGTERM ? "terminated" : "stopped";
 }
 
 void ParsePoint(const std::string& option, const std::string& text, double* x, double* y) {
