@@ -15,4 +15,9 @@ echo "== socnav maps render $map --episode 0 --out $out/episode0.png"
 "$socnav" maps render "$map" --episode 0 --out "$out/episode0.png"
 echo "== socnav bench plan --maps proc --plans 200"
 "$socnav" bench plan --maps proc --plans 200
-echo "wrote $out/episode0.png"
+echo "== socnav eval configs/eval/quick.yaml: straight vs DWA on the same generated-plan episodes"
+for local in straight dwa; do
+  "$socnav" eval configs/eval/quick.yaml --local "$local" --out "$out/eval-$local" --force --quiet |
+    grep -E "^\| (planner|$local) "
+done
+echo "wrote $out/episode0.png and $out/eval-{straight,dwa}/"
