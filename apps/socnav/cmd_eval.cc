@@ -75,18 +75,9 @@ std::string SafeName(std::string s) {
 }
 
 int RunEvalCommand(const EvalArgs& args) {
-  // The config file is optional: the first positional argument without '=' names it.
   std::string config_path;
   std::vector<std::string> overrides;
-  for (const std::string& a : args.positional) {
-    if (a.find('=') != std::string::npos) {
-      overrides.push_back(a);
-    } else if (config_path.empty() && overrides.empty()) {
-      config_path = a;
-    } else {
-      throw UsageError("eval: unexpected argument '" + a + "' (overrides are key.sub=value)");
-    }
-  }
+  SplitConfigArgs("eval", args.positional, &config_path, &overrides);
   if (!config_path.empty() && !std::filesystem::is_regular_file(config_path))
     throw InputError(config_path, "no such config file");
   YAML::Node root = LoadYamlTree(config_path, overrides);

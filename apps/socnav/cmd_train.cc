@@ -21,15 +21,7 @@ struct TrainArgs {
 int RunTrainCommand(const TrainArgs& args) {
   std::string config_path;
   std::vector<std::string> overrides;
-  for (const std::string& a : args.positional) {
-    if (a.find('=') != std::string::npos) {
-      overrides.push_back(a);
-    } else if (config_path.empty() && overrides.empty()) {
-      config_path = a;
-    } else {
-      throw UsageError("train: unexpected argument '" + a + "' (overrides are key.sub=value)");
-    }
-  }
+  SplitConfigArgs("train", args.positional, &config_path, &overrides);
   if (config_path.empty())
     throw UsageError("train: expected a config file first (e.g. configs/train/quick.yaml)");
   if (!std::filesystem::is_regular_file(config_path))

@@ -41,6 +41,11 @@ class StopSignals {
   struct sigaction old_int_ {}, old_term_{};
 };
 
+// Positional `[config.yaml] [key.sub=value ...]`: the first argument without '=' (before any
+// override) is the config file, the rest are overrides; anything else is a UsageError.
+void SplitConfigArgs(const std::string& command, const std::vector<std::string>& positional,
+                     std::string* config_path, std::vector<std::string>* overrides);
+
 // Parses "X,Y" into two numbers; UsageError naming the option otherwise.
 void ParsePoint(const std::string& option, const std::string& text, double* x, double* y);
 

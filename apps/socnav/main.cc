@@ -55,6 +55,19 @@ const char* StopSignals::Describe() const {
   return signal() == SIGINT ? "interrupted" : signal() == SIGTERM ? "terminated" : "stopped";
 }
 
+void SplitConfigArgs(const std::string& command, const std::vector<std::string>& positional,
+                     std::string* config_path, std::vector<std::string>* overrides) {
+  for (const std::string& a : positional) {
+    if (a.find('=') != std::string::npos) {
+      overrides->push_back(a);
+    } else if (config_path->empty() && overrides->empty()) {
+      *config_path = a;
+    } else {
+      throw UsageError(command + ": unexpected argument '" + a + "' (overrides are key.sub=value)");
+    }
+  }
+}
+
 void ParsePoint(const std::string& option, const std::string& text, double* x, double* y) {
   char* end = nullptr;
   *x = std::strtod(text.c_str(), &end);
