@@ -42,7 +42,7 @@ checkpoint:
   replay: false
 validation:
   interval_steps: 500000
-  episodes: 20
+  episodes: 50           # per val scene: 100 episodes, SR to +-5 points
   peds: [3]
   modes: [coop]
   seed: 1000
