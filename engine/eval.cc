@@ -455,15 +455,8 @@ ResolvedEval ResolveEvalConfig(const EvalRunConfig& input) {
     std::string set = e.scene_set;
     std::string why;
     if (set == "auto") {
-      const SceneSet igibson = LoadSceneSet(ResolveSceneSetPath("igibson"));
-      const fs::path dir = ResolveMapsDir(c.maps.dir);
-      std::string missing;
-      for (const auto& s : igibson.Split(e.split))
-        if (!fs::exists(dir / (s + ".png"))) missing = s;
-      set = missing.empty() ? "igibson" : "proc";
-      why = missing.empty() ? " (auto: iGibson maps found in " + dir.string() + ")"
-                            : " (auto: no iGibson map " + missing + ".png in " + dir.string() +
-                                  "; using generated floor plans)";
+      set = ResolveAutoSceneSet(e.split, ResolveMapsDir(c.maps.dir), &why);
+      why = " (" + why + ")";
     }
     const SceneSet scene_set = LoadSceneSet(ResolveSceneSetPath(set));
     out.maps = scene_set.Split(e.split);

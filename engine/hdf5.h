@@ -1,6 +1,6 @@
 #pragma once
 // A thin C++ layer over the HDF5 C API: RAII handles for files, groups, datasets and
-// attributes, and typed reads/writes of N-D datasets (float, double, int32, uint8) and scalar
+// attributes, and typed reads/writes of N-D datasets (float, double, int32, int64, uint64, uint8) and scalar
 // attributes (int64, double, string). Errors are InputError naming the file and the object.
 //
 //   h5::File file = h5::File::Create("out.h5");
@@ -60,6 +60,16 @@ struct Type<int32_t> {
   static hid_t file() { return H5T_STD_I32LE; }
 };
 template <>
+struct Type<int64_t> {
+  static hid_t mem() { return H5T_NATIVE_INT64; }
+  static hid_t file() { return H5T_STD_I64LE; }
+};
+template <>
+struct Type<uint64_t> {
+  static hid_t mem() { return H5T_NATIVE_UINT64; }
+  static hid_t file() { return H5T_STD_U64LE; }
+};
+template <>
 struct Type<uint8_t> {
   static hid_t mem() { return H5T_NATIVE_UINT8; }
   static hid_t file() { return H5T_STD_U8LE; }
@@ -100,6 +110,17 @@ class Location {
     ReadRaw(dataset, Type<T>::mem(), out.data(), n);
     if (dims) *dims = shape;
     return out;
+  }
+  // Reads a whole dataset into caller memory that holds exactly `count` elements; an
+  // InputError when the dataset holds another number (a file that does not fit the reader).
+  template <class T>
+  void ReadTo(const std::string& dataset, T* data, size_t count) const {
+    size_t n = 1;
+    for (size_t d : Shape(dataset)) n *= d;
+    if (n != count)
+      Fail("dataset " + ChildName(dataset) + " holds " + std::to_string(n) + " values, expected " +
+           std::to_string(count));
+    ReadRaw(dataset, Type<T>::mem(), data, n);
   }
   std::vector<size_t> Shape(const std::string& dataset) const;
 

@@ -35,7 +35,9 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
     throw ConfigError("config: crowd.peds_min (" + std::to_string(config.crowd.peds_min) +
                       ") is larger than crowd.peds_max (" + std::to_string(config.crowd.peds_max) + ")");
   if (maps.empty()) {
-    const SceneSet set = LoadSceneSet(ResolveSceneSetPath(config.env.scenes));
+    std::string name = config.env.scenes;
+    if (name == "auto") name = ResolveAutoSceneSet(config.env.split, ResolveMapsDir(config.maps.dir));
+    const SceneSet set = LoadSceneSet(ResolveSceneSetPath(name));
     Init(set.Split(config.env.split));
   } else {
     Init(maps);

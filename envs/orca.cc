@@ -189,7 +189,7 @@ int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_nei
                                       Normalize(V2{-relative_position2.y, relative_position2.x}));
       continue;
     }
-    if (s >= 0.0f && s < 1.0f && dist_sq_line <= radius_sq) {
+    if (s >= 0.0f && s <= 1.0f && dist_sq_line <= radius_sq) {
       // Collision with the segment.
       lines[num_lines++] = MakeLine({0.0f, 0.0f}, -dir_of(obstacle1));
       continue;

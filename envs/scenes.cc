@@ -60,4 +60,17 @@ std::filesystem::path ResolveSceneSetPath(const std::string& spec) {
   throw InputError(spec, "no such scene-set file (nor configs/scenes/" + spec + ".yaml)");
 }
 
+std::string ResolveAutoSceneSet(const std::string& split, const std::filesystem::path& maps_dir,
+                                std::string* why) {
+  const SceneSet igibson = LoadSceneSet(ResolveSceneSetPath("igibson"));
+  std::string missing;
+  for (const auto& s : igibson.Split(split))
+    if (!std::filesystem::exists(maps_dir / (s + ".png"))) missing = s;
+  if (why)
+    *why = missing.empty() ? "auto: iGibson maps found in " + maps_dir.string()
+                           : "auto: no iGibson map " + missing + ".png in " + maps_dir.string() +
+                                 "; using generated floor plans";
+  return missing.empty() ? "igibson" : "proc";
+}
+
 }  // namespace socnav

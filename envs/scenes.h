@@ -24,4 +24,9 @@ SceneSet LoadSceneSet(const std::filesystem::path& path);
 // `spec` is either a YAML file or the name of one in configs/scenes/ ("igibson", "proc").
 std::filesystem::path ResolveSceneSetPath(const std::string& spec);
 
+// The scene set "auto" stands for: "igibson" when every map of its `split` is in `maps_dir`,
+// else "proc" (generated floor plans). `why`, when given, gets a note saying which and why.
+std::string ResolveAutoSceneSet(const std::string& split, const std::filesystem::path& maps_dir,
+                                std::string* why = nullptr);
+
 }  // namespace socnav

@@ -39,7 +39,8 @@ struct SacConfig {
   // "vector" (the vector observation only; for tests and ablations).
   std::string encoder = "rays";
   std::string device = "cpu";   // "cpu" or "cuda" (refused with a message when unavailable)
-  int torch_threads = 1;        // torch intra-op threads (inter-op: 1); OpenBLAS is set to 1
+  int torch_threads = 0;        // torch intra-op threads (inter-op: 1; OpenBLAS 1); 0: 1, or in
+                                // `socnav train` a share of train.threads
   uint64_t seed = 0;            // initial weights and the policy's noise streams
   double gamma = 0.99;
   double tau = 0.005;           // Polyak factor of the target critics (and target encoder)
@@ -59,7 +60,7 @@ struct SacConfig {
   template <class V> void Visit(V& v) {
     v.Field("encoder", encoder, OneOf{{"rays", "cnn", "paper", "vector"}});
     v.Field("device", device, OneOf{{"cpu", "cuda"}});
-    v.Field("torch_threads", torch_threads, Range{1, 256});
+    v.Field("torch_threads", torch_threads, Range{0, 256});
     v.Field("seed", seed);
     v.Field("gamma", gamma, Range{0.0, 1.0});
     v.Field("tau", tau, Range{0.0, 1.0});

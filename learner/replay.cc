@@ -14,12 +14,17 @@
 
 #include "core/error.h"
 #include "core/rng.h"
+#include "engine/hdf5.h"
 
 namespace socnav {
 namespace {
 
-constexpr char kReplayMagic[8] = {'S', 'N', 'R', 'E', 'P', 'L', 'A', 'Y'};
-constexpr uint32_t kReplayVersion = 1;
+constexpr const char* kReplayFormat = "socnav-replay";
+constexpr int64_t kReplayVersion = 2;  // 1: the raw binary file before HDF5
+constexpr int kHeaderFields = 11;
+constexpr const char* kHeaderNames[kHeaderFields] = {
+    "map_cells", "vector_size", "capacity", "rows", "finals", "num_envs",
+    "row_writes", "final_writes", "added", "sample_calls", "serial"};
 constexpr uint64_t kSampleStream = 0x5a3b1e;
 constexpr uint8_t kFlagTerminated = 1, kFlagTruncated = 2;
 
@@ -81,65 +86,6 @@ class Hasher {
 
  private:
   uint64_t h_ = 0xcbf29ce484222325ULL;
-};
-
-class Writer {
- public:
-  explicit Writer(const std::string& path) : path_(path), out_(path, std::ios::binary) {
-    if (!out_) throw InputError(path, std::string("cannot write: ") + std::strerror(errno));
-  }
-  void Put(const void* data, size_t n) {
-    hash_.Update(data, n);
-    out_.write(static_cast<const char*>(data), std::streamsize(n));
-  }
-  template <class T>
-  void Put(const T& v) { Put(&v, sizeof v); }
-  void Finish() {
-    const uint64_t h = hash_.value();
-    out_.write(reinterpret_cast<const char*>(&h), 8);
-    out_.flush();
-    if (!out_) throw InputError(path_, "write failed");
-    out_.close();
-  }
-
- private:
-  std::string path_;
-  std::ofstream out_;
-  Hasher hash_;
-};
-
-class Reader {
- public:
-  explicit Reader(const std::filesystem::path& path) : path_(path.string()) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw InputError(path_, "no such file");
-    in_.open(path, std::ios::binary);
-    if (!in_) throw InputError(path_, std::string("cannot open: ") + std::strerror(errno));
-  }
-  void Get(void* data, size_t n) {
-    in_.read(static_cast<char*>(data), std::streamsize(n));
-    if (size_t(in_.gcount()) != n) throw InputError(path_, "truncated replay file");
-    hash_.Update(data, n);
-  }
-  template <class T>
-  T Get() {
-    T v;
-    Get(&v, sizeof v);
-    return v;
-  }
-  void CheckHash() {
-    const uint64_t want = hash_.value();
-    uint64_t got = 0;
-    in_.read(reinterpret_cast<char*>(&got), 8);
-    if (in_.gcount() != 8) throw InputError(path_, "truncated replay file (no checksum)");
-    if (got != want) throw InputError(path_, "replay checksum mismatch: the file is corrupt");
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-  std::ifstream in_;
-  Hasher hash_;
 };
 
 }  // namespace
@@ -458,43 +404,62 @@ void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps) {
   }
 }
 
+// The file: HDF5 (engine/hdf5.h), one dataset per array and the counters as attributes, so a
+// replay can be inspected with h5ls/h5py; a checksum over the datasets' bytes (attribute
+// "checksum") catches corruption that HDF5 itself does not see.
+namespace {
+constexpr const char* kMemberNames[kNumTransitionKinds] = {"members_other", "members_near_ped",
+                                                           "members_collision"};
+}  // namespace
+
 void ReplayBuffer::Save(const std::filesystem::path& path) const {
   std::error_code ec;
   if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
   const std::string tmp = path.string() + ".tmp." + std::to_string(::getpid());
-  {
-    Writer w(tmp);
-    w.Put(kReplayMagic, 8);
-    w.Put(kReplayVersion);
+  try {
+    h5::File f = h5::File::Create(tmp);
+    Hasher hash;
+    auto put = [&](const char* name, const auto* data, std::vector<size_t> dims) {
+      size_t n = 1;
+      for (size_t d : dims) n *= d;
+      hash.Update(data, n * sizeof(*data));
+      f.Write(name, data, dims);
+    };
+    f.SetAttr("format", kReplayFormat);
+    f.SetAttr("version", int64_t(kReplayVersion));
     const int64_t header[] = {spec_.map_cells, spec_.vector_size, config_.capacity, rows_,
                               finals_, num_envs_, row_writes_, final_writes_, added_,
                               sample_calls_, int64_t(serial_)};
-    w.Put(header, sizeof header);
-    w.Put(pending_row_.data(), pending_row_.size() * 8);
-    w.Put(pending_serial_.data(), pending_serial_.size() * 8);
-    for (const auto& m : members_) {
-      w.Put(int64_t(m.size()));
-      w.Put(m.data(), m.size() * 4);
-    }
+    for (int i = 0; i < kHeaderFields; ++i) f.SetAttr(kHeaderNames[i], header[i]);
+    const size_t n = size_t(num_envs_);
+    put("pending_row", pending_row_.data(), {n});
+    put("pending_serial", pending_serial_.data(), {n});
+    for (int k = 0; k < kNumTransitionKinds; ++k)
+      put(kMemberNames[k], members_[size_t(k)].data(), {members_[size_t(k)].size()});
     // Only the rows written so far hold data.
-    const int64_t r = std::min(row_writes_, rows_), f = std::min(final_writes_, finals_);
-    const int64_t vs = spec_.vector_size;
-    w.Put(s_->local.get(), size_t(r * local_bytes_));
-    w.Put(s_->ped.get(), size_t(r * ped_bytes_));
-    w.Put(s_->vec.get(), size_t(r * vs * 4));
-    w.Put(s_->action.get(), size_t(r * 8));
-    w.Put(s_->reward.get(), size_t(r * 4));
-    w.Put(s_->flags.get(), size_t(r));
-    w.Put(s_->kind.get(), size_t(r));
-    w.Put(s_->next.get(), size_t(r * 8));
-    w.Put(s_->serial.get(), size_t(r * 8));
-    w.Put(s_->pos.get(), size_t(r * 4));
-    w.Put(s_->f_local.get(), size_t(f * local_bytes_));
-    w.Put(s_->f_ped.get(), size_t(f * ped_bytes_));
-    w.Put(s_->f_vec.get(), size_t(f * vs * 4));
-    w.Put(s_->f_owner.get(), size_t(f * 8));
-    w.Put(s_->f_owner_serial.get(), size_t(f * 8));
-    w.Finish();
+    const size_t r = size_t(std::min(row_writes_, rows_)), fn = size_t(std::min(final_writes_, finals_));
+    const size_t vs = size_t(spec_.vector_size), lb = size_t(local_bytes_), pb = size_t(ped_bytes_);
+    put("local_maps", s_->local.get(), {r, lb});
+    put("ped_maps", s_->ped.get(), {r, pb});
+    put("vector_obs", s_->vec.get(), {r, vs});
+    put("actions", s_->action.get(), {r, 2});
+    put("rewards", s_->reward.get(), {r});
+    put("flags", s_->flags.get(), {r});
+    put("kinds", s_->kind.get(), {r});
+    put("next", s_->next.get(), {r});
+    put("serial", s_->serial.get(), {r});
+    put("member_pos", s_->pos.get(), {r});
+    put("final_local_maps", s_->f_local.get(), {fn, lb});
+    put("final_ped_maps", s_->f_ped.get(), {fn, pb});
+    put("final_vector_obs", s_->f_vec.get(), {fn, vs});
+    put("final_owner", s_->f_owner.get(), {fn});
+    put("final_owner_serial", s_->f_owner_serial.get(), {fn});
+    f.SetAttr("checksum", int64_t(hash.value()));
+    f.Flush();
+    f.Close();
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     std::remove(tmp.c_str());
@@ -503,68 +468,76 @@ void ReplayBuffer::Save(const std::filesystem::path& path) const {
 }
 
 void ReplayBuffer::Load(const std::filesystem::path& path) {
-  Reader rd(path);
-  char magic[8];
-  rd.Get(magic, 8);
-  if (std::memcmp(magic, kReplayMagic, 8) != 0)
-    throw InputError(rd.path(), "not a socnav replay file");
-  const uint32_t version = rd.Get<uint32_t>();
-  if (version != kReplayVersion)
-    throw InputError(rd.path(), "replay format version " + std::to_string(version) +
-                                    ", this build reads " + std::to_string(kReplayVersion));
-  int64_t h[11];
-  rd.Get(h, sizeof h);
-  const char* names[] = {"map_cells", "vector_size", "replay.capacity", "rows", "finals",
-                         "num_envs"};
-  const int64_t mine[] = {spec_.map_cells, spec_.vector_size, config_.capacity, rows_, finals_,
-                          num_envs_};
-  for (int i = 0; i < 6; ++i)
-    if (h[i] != mine[i])
-      throw InputError(rd.path(), std::string("replay mismatch: ") + names[i] + " is " +
-                                      std::to_string(h[i]) + " in the file, " +
-                                      std::to_string(mine[i]) + " here");
+  const std::string p = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(p, "no such file");
   // Counters go into locals first so a failed load leaves an empty, consistent buffer.
-  const int64_t row_writes = h[6], final_writes = h[7];
-  if (row_writes < 0 || final_writes < 0) throw InputError(rd.path(), "corrupt replay header");
-  auto fail_empty = [&](const std::string& why) {
+  auto clear = [&] {
     for (auto& m : members_) m.clear();
     row_writes_ = final_writes_ = added_ = sample_calls_ = 0;
     serial_ = 0;
     std::fill(pending_row_.begin(), pending_row_.end(), -1);
-    throw InputError(rd.path(), why);
   };
+  int64_t h[kHeaderFields];
   try {
-    rd.Get(pending_row_.data(), pending_row_.size() * 8);
-    rd.Get(pending_serial_.data(), pending_serial_.size() * 8);
-    for (auto& m : members_) {
-      const int64_t n = rd.Get<int64_t>();
-      if (n < 0 || n > rows_) throw InputError(rd.path(), "corrupt replay member list");
-      m.resize(size_t(n));
-      rd.Get(m.data(), size_t(n) * 4);
+    const h5::File f = h5::File::Open(path);
+    if (!f.HasAttr("format") || f.StringAttr("format") != kReplayFormat)
+      throw InputError(p, "not a socnav replay file");
+    const int64_t version = f.IntAttr("version");
+    if (version != kReplayVersion)
+      throw InputError(p, "replay format version " + std::to_string(version) +
+                              ", this build reads " + std::to_string(kReplayVersion));
+    for (int i = 0; i < kHeaderFields; ++i) h[i] = f.IntAttr(kHeaderNames[i]);
+    const int64_t mine[] = {spec_.map_cells, spec_.vector_size, config_.capacity, rows_, finals_,
+                            num_envs_};
+    for (int i = 0; i < 6; ++i)
+      if (h[i] != mine[i])
+        throw InputError(p, std::string("replay mismatch: ") + (i == 2 ? "replay.capacity" : kHeaderNames[i]) + " is " +
+                                std::to_string(h[i]) + " in the file, " +
+                                std::to_string(mine[i]) + " here");
+    const int64_t row_writes = h[6], final_writes = h[7];
+    if (row_writes < 0 || final_writes < 0) throw InputError(p, "corrupt replay header");
+    clear();
+    Hasher hash;
+    auto get = [&](const char* name, auto* data, size_t n) {
+      f.ReadTo(name, data, n);
+      hash.Update(data, n * sizeof(*data));
+    };
+    const size_t n = size_t(num_envs_);
+    get("pending_row", pending_row_.data(), n);
+    get("pending_serial", pending_serial_.data(), n);
+    for (int k = 0; k < kNumTransitionKinds; ++k) {
+      const std::vector<size_t> shape = f.Shape(kMemberNames[k]);
+      if (shape.size() != 1 || shape[0] > size_t(rows_))
+        throw InputError(p, "corrupt replay member list");
+      members_[size_t(k)].resize(shape[0]);
+      get(kMemberNames[k], members_[size_t(k)].data(), shape[0]);
     }
-    const int64_t r = std::min(row_writes, rows_), f = std::min(final_writes, finals_);
-    const int64_t vs = spec_.vector_size;
-    rd.Get(s_->local.get(), size_t(r * local_bytes_));
-    rd.Get(s_->ped.get(), size_t(r * ped_bytes_));
-    rd.Get(s_->vec.get(), size_t(r * vs * 4));
-    rd.Get(s_->action.get(), size_t(r * 8));
-    rd.Get(s_->reward.get(), size_t(r * 4));
-    rd.Get(s_->flags.get(), size_t(r));
-    rd.Get(s_->kind.get(), size_t(r));
-    rd.Get(s_->next.get(), size_t(r * 8));
-    rd.Get(s_->serial.get(), size_t(r * 8));
-    rd.Get(s_->pos.get(), size_t(r * 4));
-    rd.Get(s_->f_local.get(), size_t(f * local_bytes_));
-    rd.Get(s_->f_ped.get(), size_t(f * ped_bytes_));
-    rd.Get(s_->f_vec.get(), size_t(f * vs * 4));
-    rd.Get(s_->f_owner.get(), size_t(f * 8));
-    rd.Get(s_->f_owner_serial.get(), size_t(f * 8));
-    rd.CheckHash();
-  } catch (const InputError& e) {
-    fail_empty(std::string(e.what()).substr(rd.path().size() + 2));
+    const size_t r = size_t(std::min(row_writes, rows_)), fn = size_t(std::min(final_writes, finals_));
+    const size_t vs = size_t(spec_.vector_size), lb = size_t(local_bytes_), pb = size_t(ped_bytes_);
+    get("local_maps", s_->local.get(), r * lb);
+    get("ped_maps", s_->ped.get(), r * pb);
+    get("vector_obs", s_->vec.get(), r * vs);
+    get("actions", s_->action.get(), r * 2);
+    get("rewards", s_->reward.get(), r);
+    get("flags", s_->flags.get(), r);
+    get("kinds", s_->kind.get(), r);
+    get("next", s_->next.get(), r);
+    get("serial", s_->serial.get(), r);
+    get("member_pos", s_->pos.get(), r);
+    get("final_local_maps", s_->f_local.get(), fn * lb);
+    get("final_ped_maps", s_->f_ped.get(), fn * pb);
+    get("final_vector_obs", s_->f_vec.get(), fn * vs);
+    get("final_owner", s_->f_owner.get(), fn);
+    get("final_owner_serial", s_->f_owner_serial.get(), fn);
+    if (!f.HasAttr("checksum") || uint64_t(f.IntAttr("checksum")) != hash.value())
+      throw InputError(p, "replay checksum mismatch: the file is corrupt");
+  } catch (const InputError&) {
+    clear();
+    throw;
   }
-  row_writes_ = row_writes;
-  final_writes_ = final_writes;
+  row_writes_ = h[6];
+  final_writes_ = h[7];
   added_ = h[8];
   sample_calls_ = h[9];
   serial_ = uint64_t(h[10]);

@@ -20,6 +20,8 @@
 #include "core/rng.h"
 #include "engine/eval.h"
 #include "engine/policy_registry.h"
+#include "envs/map_loaders.h"
+#include "envs/scenes.h"
 #include "learner/replay.h"
 #include "learner/sac.h"
 #include "learner/tb_writer.h"
@@ -36,7 +38,7 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 constexpr const char* kCheckpointDir = "checkpoints";
 constexpr const char* kLatestFile = "latest";
 constexpr const char* kLearnerFile = "learner.ckpt";
-constexpr const char* kReplayFile = "replay.bin";
+constexpr const char* kReplayFile = "replay.h5";
 constexpr const char* kStateFile = "state.json";
 
 // ---------------------------------------------------------------------------------------------
@@ -154,8 +156,30 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
   TrainConfig c = input;
   if (c.train.name.empty())
     c.train.name = config_path.empty() ? "train" : fs::path(config_path).stem().string();
-  c.global.mode = "train";  // plans apply as soon as they are ready; collection never waits
+  // Plans apply as soon as they are ready and collection never waits; the synchronous mode
+  // uses the fixed latency of evaluation instead, so that the run is reproducible.
+  c.global.mode = c.train.synchronous ? "eval" : "train";
   c.env.split = "train";
+  if (c.env.scenes == "auto") c.env.scenes = ResolveAutoSceneSet("train", ResolveMapsDir(c.maps.dir));
+  // One thread budget (train.threads) for collection and the learner: half each unless one is
+  // set explicitly (then the other gets the rest); both all of it when they take turns.
+  const int budget = c.train.threads > 0
+                         ? c.train.threads
+                         : std::max(1, int(std::thread::hardware_concurrency()));
+  if (c.learner.torch_threads == 0)
+    c.learner.torch_threads =
+        c.train.synchronous ? budget
+                            : std::max(1, c.env.threads > 0 ? budget - c.env.threads : budget / 2);
+  if (c.env.threads == 0)
+    c.env.threads = c.train.synchronous ? budget
+                                        : std::max(1, budget - c.learner.torch_threads);
+  const int used = c.train.synchronous ? std::max(c.env.threads, c.learner.torch_threads)
+                                       : c.env.threads + c.learner.torch_threads;
+  if (c.train.threads > 0 && used > c.train.threads)
+    throw ConfigError("config: env.threads (" + std::to_string(c.env.threads) +
+                      ") and learner.torch_threads (" + std::to_string(c.learner.torch_threads) +
+                      ") need " + std::to_string(used) + " threads, more than train.threads (" +
+                      std::to_string(c.train.threads) + ")");
   if (c.crowd.peds_min > c.crowd.peds_max)
     throw ConfigError("config: crowd.peds_min (" + std::to_string(c.crowd.peds_min) +
                       ") is above crowd.peds_max (" + std::to_string(c.crowd.peds_max) + ")");
@@ -219,15 +243,20 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       throw InputError((ckpt_dir / kLatestFile).string(),
                        "names " + resume_from.string() + ", which does not exist");
   }
-  auto env = std::make_unique<BatchEnv>(world, n);
+  // Fresh episodes from a seed derived from the step count: after a resume (the episodes in
+  // flight were not saved), and in the synchronous mode after every checkpoint too, so that
+  // the uninterrupted run and a resumed one see the same episodes.
+  auto make_env = [&](int64_t at_steps) {
+    if (at_steps > 0) world.env.seed = Mix64(cfg.env.seed ^ uint64_t(at_steps) ^ 0x7e5u);
+    return std::make_unique<BatchEnv>(world, n);
+  };
+  auto env = make_env(0);
   const ObsSpec spec = ObsSpecOf(*env);
   SacLearner learner(cfg.learner, spec);
   auto& counters = learner.counters();
   if (options.resume) {
     learner.Load(resume_from / kLearnerFile);
-    // New episodes after a resume: the schedule restarts per slot, so move its seed on.
-    world.env.seed = Mix64(cfg.env.seed ^ uint64_t(counters["env_steps"]) ^ 0x7e5u);
-    env = std::make_unique<BatchEnv>(world, n);
+    env = make_env(counters["env_steps"]);
   }
   ReplayBuffer replay(cfg.replay, spec, n);
   if (options.resume && cfg.checkpoint.replay) {
@@ -236,7 +265,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
                        "checkpoint.replay is true but the checkpoint holds no replay");
     replay.Load(resume_from / kReplayFile);
   }
-  Replanner replanner(cfg.global, *env);
+  auto replanner = std::make_unique<Replanner>(cfg.global, *env);
   std::unique_ptr<SacPolicy> policy = learner.MakePolicy();
   policy->set_noise(1, uint64_t(counters["noise_calls"]));
 
@@ -287,8 +316,32 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   const bool maps = learner.uses_maps();
   std::exception_ptr learner_error;
 
-  std::thread learner_thread([&] {
-    ReplayBatch batch;
+  const bool sync = cfg.train.synchronous;
+  // One update: sample, update, count (and copy the weights to the collection policy).
+  ReplayBatch batch;
+  auto update_once = [&] {
+    {
+      std::lock_guard<std::mutex> lk(replay_mu);
+      replay.Sample(cfg.learner.batch_size, &batch, maps);
+    }
+    SacLosses l;
+    {
+      std::lock_guard<std::mutex> lk(learner_mu);
+      l = learner.Update(batch);
+      if (learner.updates() % cfg.train.policy_sync_updates == 0) {
+        std::lock_guard<std::mutex> pk(policy_mu);
+        learner.CopyPolicyTo(policy.get());
+      }
+    }
+    std::lock_guard<std::mutex> lk(mu);
+    ++updates;
+    loss_sums.Add(l);
+    last_alpha = l.alpha;
+    cv.notify_all();
+  };
+  // The learner thread (not in the synchronous mode, where collection runs the updates).
+  std::thread learner_thread;
+  if (!sync) learner_thread = std::thread([&] {
     try {
       for (;;) {
         {
@@ -296,24 +349,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
           cv.wait(lk, [&] { return quit || (learning && updates < allowed); });
           if (quit) return;
         }
-        {
-          std::lock_guard<std::mutex> lk(replay_mu);
-          replay.Sample(cfg.learner.batch_size, &batch, maps);
-        }
-        SacLosses l;
-        {
-          std::lock_guard<std::mutex> lk(learner_mu);
-          l = learner.Update(batch);
-          if (learner.updates() % cfg.train.policy_sync_updates == 0) {
-            std::lock_guard<std::mutex> pk(policy_mu);
-            learner.CopyPolicyTo(policy.get());
-          }
-        }
-        std::lock_guard<std::mutex> lk(mu);
-        ++updates;
-        loss_sums.Add(l);
-        last_alpha = l.alpha;
-        cv.notify_all();
+        update_once();
       }
     } catch (...) {
       std::lock_guard<std::mutex> lk(mu);
@@ -418,6 +454,9 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
                         std::min<int64_t>(cfg.train.warmup_steps, cfg.replay.capacity));
   EpisodeStats interval_stats, recent;
   const auto t_start = Clock::now();
+  // The steady state for the result's rates: from the first step that allowed updates.
+  auto t_learn0 = t_start;
+  int64_t steps_learn0 = env_steps, updates_learn0 = updates;
   auto t_log = t_start, t_progress = t_start;
   int64_t steps_at_log = env_steps, updates_at_log = updates;
   int64_t next_log = (env_steps / cfg.train.log_interval + 1) * cfg.train.log_interval;
@@ -440,9 +479,27 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
     return e;
   };
 
+  // What a resume starts from, done after every checkpoint in the synchronous mode: fresh
+  // episodes (the last transitions before it bootstrap, like a time limit) and a collection
+  // policy with the learner's current weights.
+  auto restart_episodes = [&] {
+    replanner.reset();
+    env = make_env(env_steps);
+    replanner = std::make_unique<Replanner>(cfg.global, *env);
+    env->Reset();
+    replanner->Update(*env);
+    std::fill(returns.begin(), returns.end(), 0.0);
+    {
+      std::lock_guard<std::mutex> pk(policy_mu);
+      learner.CopyPolicyTo(policy.get());
+    }
+    std::lock_guard<std::mutex> lk(replay_mu);
+    replay.Start(CurrentObs(*env));
+  };
+
   try {
     env->Reset();
-    replanner.Update(*env);
+    replanner->Update(*env);
     {
       std::lock_guard<std::mutex> lk(replay_mu);
       replay.Start(CurrentObs(*env));
@@ -479,7 +536,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         replay.Add(actions.data(), rw, term, trunc, CurrentObs(*env), FinalObs(*env),
                    prioritised ? kinds.data() : nullptr);
       }
-      replanner.Update(*env);
+      replanner->Update(*env);
       size_t fin = 0;
       const auto& finished = env->finished();
       for (int e = 0; e < n; ++e) {
@@ -499,15 +556,23 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         std::unique_lock<std::mutex> lk(mu);
         if (learner_error) break;
         if (learning || replay.size() >= learn_min) {
+          if (!learning) {
+            t_learn0 = Clock::now();
+            steps_learn0 = env_steps;
+            updates_learn0 = updates;
+          }
           learning = true;
           learn_steps += n;
           allowed = int64_t(cfg.train.updates_per_step * double(learn_steps));
           cv.notify_all();
         }
         // Keep the ratio: wait while the learner lags too far behind.
-        while (!quit && allowed - updates > max_lag && !(options.stop && options.stop->load()))
+        while (!sync && !quit && allowed - updates > max_lag &&
+               !(options.stop && options.stop->load()))
           cv.wait_for(lk, std::chrono::milliseconds(50));
       }
+      if (sync)
+        while (learning && updates < allowed) update_once();
 
       const auto now = Clock::now();
       if (env_steps >= next_log) {
@@ -524,7 +589,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
           upd = updates;
           alpha = last_alpha;
         }
-        const ReplanCounters rc = replanner.counters();
+        const ReplanCounters rc = replanner->counters();
         j["env_steps"] = env_steps;
         j["updates"] = upd;
         j["episodes"] = episodes;
@@ -589,6 +654,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       if (env_steps >= next_ckpt || val_due) {
         next_ckpt = next_multiple(cfg.checkpoint.interval_steps);
         const fs::path c = write_checkpoint();
+        if (sync) restart_episodes();
         if (val_due) {
           next_val = next_multiple(cfg.validation.interval_steps);
           validate(c);
@@ -603,6 +669,12 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
     }
     stop_learner();
     if (learner_error) std::rethrow_exception(learner_error);
+    if (learning) {
+      result.steady_s = Seconds(t_learn0, Clock::now());
+      const double dt = std::max(1e-9, result.steady_s);
+      result.steady_env_steps_per_s = double(env_steps - steps_learn0) / dt;
+      result.steady_updates_per_s = double(updates - updates_learn0) / dt;
+    }
     result.stopped = options.stop && options.stop->load() && !budget_reached();
     // A resume already at its budget collected nothing: keep its checkpoint as it is.
     if (env_steps > steps_at_start || !options.resume) {

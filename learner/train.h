@@ -53,6 +53,15 @@ struct TrainLoopConfig {
   int64_t budget_steps = 0;       // stop at this many env steps in total (0: no limit)
   double budget_minutes = 0;      // stop after this much wall-clock time this session (0: none)
   uint64_t seed = 0;              // random actions
+  // The thread budget (0: every core). Unless set explicitly, env.threads and
+  // learner.torch_threads are derived from it: the learner gets half (at least one), collection
+  // the rest; with `synchronous` both get all of it, as they take turns.
+  int threads = 0;
+  // Updates run on the collecting thread, interleaved at updates_per_step, and the global planner
+  // uses its fixed-latency (eval) mode: a run is then a pure function of its config, and a
+  // resumed run (with checkpoint.replay) continues exactly as the uninterrupted one would.
+  // Slower on two or more cores, since collection and learning no longer overlap.
+  bool synchronous = false;
   template <class V> void Visit(V& v) {
     v.Field("name", name);
     v.Field("num_envs", num_envs, Range{1, 4096});
@@ -64,6 +73,8 @@ struct TrainLoopConfig {
     v.Field("budget_steps", budget_steps, Range{0, 1e15});
     v.Field("budget_minutes", budget_minutes, Range{0.0, 1e7});
     v.Field("seed", seed);
+    v.Field("threads", threads, Range{0, 1024});
+    v.Field("synchronous", synchronous);
   }
 };
 
@@ -98,8 +109,7 @@ struct ValidationConfig {
 };
 
 // The whole config of `socnav train`. The training schedule's defaults: 1-5 cooperative
-// pedestrians per episode on the train split, one env thread and one torch thread (2 cores:
-// collection and the learner each get one).
+// pedestrians per episode on the train split; threads from the one budget train.threads.
 struct TrainConfig : WorldConfig {
   SacConfig learner;
   ReplayConfig replay;
@@ -109,7 +119,7 @@ struct TrainConfig : WorldConfig {
   GlobalPlannerConfig global;
   TrainConfig() {
     env.split = "train";
-    env.threads = 1;
+    env.threads = 0;  // with learner.torch_threads: from train.threads (ResolveTrainConfig)
     crowd.peds_min = 1;
     crowd.peds_max = 5;
     crowd.mode = "coop";
@@ -140,6 +150,9 @@ struct TrainResult {
   bool stopped = false;          // options.stop ended it (not the budget)
   double best_val_sr = -1;       // -1: no validation ran
   std::filesystem::path last_checkpoint;
+  // Rates once learning had started (the ratio holding), before the final checkpoint; 0 when
+  // the run ended inside the warm-up.
+  double steady_s = 0, steady_env_steps_per_s = 0, steady_updates_per_s = 0;
 };
 
 // Validated copy with the derived values (global.mode "train", env.split "train", the name).

@@ -11,6 +11,7 @@ add_executable(socnav
   cmd_bench_env.cc
   cmd_bench_dwa.cc
   cmd_bench_learner.cc
+  cmd_bench_train.cc
   cmd_train.cc
 )
 target_link_libraries(socnav PRIVATE socnav_engine socnav_learner CLI11::CLI11)

@@ -1,7 +1,7 @@
 // `socnav bench ...`: timing of the engine's kernels, one JSON object per measurement with --json.
 //
 // `bench` is a parent command; each measurement is a subcommand added by its own function
-// (AddBenchPlanCommand below). Another measurement (`bench env`, `bench dwa`, `bench learner`)
+// (AddBenchPlanCommand below). Another measurement (`bench env`, `bench dwa`, `bench learner`, `bench train`)
 // gets a `void AddBench<Name>Command(CLI::App* bench, Runner* run)` declared in commands.h,
 // defined in its own file, and one call in AddBenchCommands.
 #include <algorithm>
@@ -303,6 +303,7 @@ void AddBenchCommands(CLI::App& root, Runner* run) {
   AddBenchEnvCommand(bench, run);
   AddBenchDwaCommand(bench, run);
   AddBenchLearnerCommand(bench, run);
+  AddBenchTrainCommand(bench, run);
 }
 
 }  // namespace socnav::cli

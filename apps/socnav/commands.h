@@ -60,5 +60,6 @@ void AddTrainCommand(CLI::App& root, Runner* run);
 void AddBenchEnvCommand(CLI::App* bench, Runner* run);
 void AddBenchDwaCommand(CLI::App* bench, Runner* run);
 void AddBenchLearnerCommand(CLI::App* bench, Runner* run);
+void AddBenchTrainCommand(CLI::App* bench, Runner* run);
 
 }  // namespace socnav::cli

@@ -1,14 +1,14 @@
 # The paper's RRL: SAC local planner trained with the episode's first waypoints as the only
 # global guidance (global.planner none), the RRL reward, 1-5 cooperative pedestrians per episode
-# on the train split. Two cores: collection and the learner each get one thread.
+# on the train split. train.threads is the one thread budget (0: every core): collection and the
+# learner get half each, so on two cores one thread each.
 #
 #   socnav train configs/train/rrl.yaml --budget-minutes 120        # -> runs/rrl/
 #   socnav train configs/train/rrl.yaml --budget-minutes 120 --resume
 #   socnav eval configs/eval/table1.yaml --local sac:runs/rrl/checkpoints/best.ckpt
 env:
-  scenes: proc           # generated floor plans; igibson when its maps are present
+  scenes: auto           # the iGibson maps when present, else generated floor plans
   seed: 0
-  threads: 1
 crowd:
   peds_min: 1
   peds_max: 5
@@ -20,7 +20,6 @@ episode:
 learner:
   encoder: rays
   device: cpu
-  torch_threads: 1
   batch_size: 256
   gamma: 0.99
   tau: 0.005
@@ -28,6 +27,7 @@ replay:
   capacity: 1000000      # ~3.9 GB
   sampling: uniform
 train:
+  threads: 0
   num_envs: 32
   updates_per_step: 0.02   # ~40 updates/s beside ~2,000 env steps/s on this machine
   warmup_steps: 10000

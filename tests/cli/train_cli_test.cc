@@ -52,6 +52,25 @@ TEST(TrainCli, TrainsThenEvalsTheCheckpoint) {
   EXPECT_TRUE(fs::exists(dir / "eval" / "summary.json"));
 }
 
+TEST(TrainCli, BenchTrainReportsRatesAtTheConfiguredRatio) {
+  const auto r = RunCommand(kBin + " bench train " + kQuick +
+                            " learner.encoder=vector learner.hidden=[32,32] learner.batch_size=32"
+                            " train.num_envs=4 train.updates_per_step=0.1 episode.max_steps=60"
+                            " --seconds 4 --warmup 200 --replay 4000 --json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  EXPECT_EQ(j["bench"], "train");
+  const double sps = j["env_steps_per_s"].get<double>(), ups = j["updates_per_s"].get<double>();
+  EXPECT_GT(sps, 0);
+  EXPECT_GT(ups, 0);
+  // The learner keeps to its ratio (within the few batches the collection may lead by).
+  EXPECT_NEAR(ups / sps, 0.1, 0.03) << r.output;
+  EXPECT_EQ(j["updates_per_step"].get<double>(), 0.1);
+  const auto bad = RunCommand(kBin + " bench train " + kQuick + " train.num_env=3 --seconds 1");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("num_envs"), std::string::npos) << bad.output;
+}
+
 TEST(TrainCli, BadKeyAndMissingConfig) {
   const fs::path dir = testing::TempDir("train_cli_bad");
   const auto r = RunCommand(Small(dir / "run") + " train.num_env=3");

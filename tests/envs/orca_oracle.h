@@ -255,7 +255,7 @@ class Simulator {
           lines.push_back(line);
         }
         continue;
-      } else if (s >= 0.0f && s < 1.0f && dist_sq_line <= radius_sq) {
+      } else if (s >= 0.0f && s <= 1.0f && dist_sq_line <= radius_sq) {
         line.point = Vector2(0, 0);
         line.direction = -obstacle1->unit_dir;
         lines.push_back(line);

@@ -1,5 +1,7 @@
 #include "learner/replay.h"
 
+#include <hdf5.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -228,9 +230,9 @@ TEST(ReplayTest, SaveLoadSamplesTheSameAndRefusesBadFiles) {
     fin.Fill(rng);
     a.Add(actions, rewards, term, trunc, obs.view(), fin.view(), nullptr);
   }
-  a.Save(dir / "r.bin");
+  a.Save(dir / "r.h5");
   ReplayBuffer b(config, spec, 2);
-  b.Load(dir / "r.bin");
+  b.Load(dir / "r.h5");
   EXPECT_EQ(a.size(), b.size());
   ReplayBatch x, y;
   a.Sample(32, &x);
@@ -245,25 +247,42 @@ TEST(ReplayTest, SaveLoadSamplesTheSameAndRefusesBadFiles) {
   other.capacity = 200;
   ReplayBuffer c(other, spec, 2);
   try {
-    c.Load(dir / "r.bin");
+    c.Load(dir / "r.h5");
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("replay.capacity"), std::string::npos) << e.what();
   }
-  // A flipped byte: refused by the checksum; the buffer is left empty.
+  // A flipped byte inside a dataset's data (HDF5 does not notice): refused by the checksum,
+  // and the buffer is left empty.
+  haddr_t offset;
   {
-    std::fstream f(dir / "r.bin", std::ios::in | std::ios::out | std::ios::binary);
-    f.seekp(200);
+    hid_t file = H5Fopen((dir / "r.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    hid_t ds = H5Dopen2(file, "vector_obs", H5P_DEFAULT);
+    offset = H5Dget_offset(ds);
+    H5Dclose(ds);
+    H5Fclose(file);
+  }
+  ASSERT_NE(offset, HADDR_UNDEF);
+  {
+    std::fstream f(dir / "r.h5", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(std::streamoff(offset + 5));
     char ch;
     f.read(&ch, 1);
-    f.seekp(200);
+    f.seekp(std::streamoff(offset + 5));
     ch = char(ch ^ 0x40);
     f.write(&ch, 1);
   }
-  EXPECT_THROW(b.Load(dir / "r.bin"), InputError);
+  try {
+    b.Load(dir / "r.h5");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(b.Load(dir / "r.h5"), InputError);
   EXPECT_EQ(b.size(), 0);
-  std::filesystem::resize_file(dir / "r.bin", 100);
-  EXPECT_THROW(b.Load(dir / "r.bin"), InputError);
+  std::filesystem::resize_file(dir / "r.h5", 100);
+  EXPECT_THROW(b.Load(dir / "r.h5"), InputError);
   std::filesystem::remove_all(dir);
 }
 

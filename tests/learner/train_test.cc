@@ -12,6 +12,8 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "engine/local_policy.h"
+#include "learner/replay.h"
+#include "learner/sac.h"
 #include "learner/tb_writer.h"
 #include "tests/test_util.h"
 
@@ -212,7 +214,7 @@ TEST(TrainResumeTest, ResumeWithReplayRestoresIt) {
   options.budget_steps = 400;
   options.progress = false;
   const TrainResult a = RunTraining(cfg, options);
-  EXPECT_TRUE(fs::exists(Latest(dir) / "replay.bin"));
+  EXPECT_TRUE(fs::exists(Latest(dir) / "replay.h5"));
   options.resume = true;
   options.budget_steps = 600;
   const TrainResult b = RunTraining(cfg, options);
@@ -221,6 +223,115 @@ TEST(TrainResumeTest, ResumeWithReplayRestoresIt) {
   EXPECT_EQ(b.updates, int64_t(0.05 * 404));
   EXPECT_GT(b.updates, a.updates);
   fs::remove_all(dir);
+}
+
+// What a run's latest checkpoint does next: its deterministic actions and the losses of three
+// more updates on batches drawn from its saved replay. (Checkpoint bytes cannot be compared:
+// torch keys the optimiser state by parameter addresses.)
+struct NextSteps {
+  int64_t updates = 0;
+  std::vector<float> actions;
+  std::vector<double> losses;
+};
+NextSteps Probe(const TrainConfig& cfg, const fs::path& run) {
+  const fs::path c = Latest(run);
+  const ObsSpec spec;
+  SacLearner learner(cfg.learner, spec);
+  learner.Load(c / "learner.ckpt");
+  ReplayBuffer replay(cfg.replay, spec, cfg.train.num_envs);
+  replay.Load(c / "replay.h5");
+  NextSteps out;
+  out.updates = learner.updates();
+  std::vector<ReplayBatch> batches(3);
+  for (auto& b : batches) replay.Sample(16, &b, learner.uses_maps());
+  out.actions.resize(32);
+  learner.Act(batches[0].obs(), 16, true, out.actions.data());
+  for (const auto& b : batches) {
+    const SacLosses l = learner.Update(b);
+    out.losses.insert(out.losses.end(), {l.critic, l.actor, l.alpha_loss});
+  }
+  return out;
+}
+
+// The synchronous mode: a run stopped at a checkpoint and resumed (with its replay) continues
+// exactly as the uninterrupted run: the same learner and replay at the end, so the same
+// actions and the same next losses, bit for bit.
+TEST(TrainResumeTest, SynchronousResumeContinuesExactly) {
+  const fs::path dir = socnav::testing::TempDir("train_sync");
+  TrainConfig cfg = SmallConfig();
+  cfg.validation.interval_steps = 0;
+  cfg.checkpoint.replay = true;
+  cfg.train.synchronous = true;
+  cfg.train.updates_per_step = 0.2;
+  cfg.global.planner = "ppp";  // replanning too (fixed latency in this mode)
+  cfg = ResolveTrainConfig(cfg, "");
+  TrainOptions options;
+  options.progress = false;
+  options.out_dir = dir / "whole";
+  options.budget_steps = 800;
+  const TrainResult whole = RunTraining(cfg, options);
+  options.out_dir = dir / "split";
+  options.budget_steps = 400;
+  RunTraining(cfg, options);
+  options.resume = true;
+  options.budget_steps = 800;
+  const TrainResult resumed = RunTraining(cfg, options);
+  EXPECT_EQ(resumed.env_steps, whole.env_steps);
+  EXPECT_EQ(resumed.updates, whole.updates);
+  EXPECT_EQ(resumed.episodes, whole.episodes);
+  EXPECT_GT(whole.updates, 100);
+  const NextSteps a = Probe(cfg, dir / "whole"), b = Probe(cfg, dir / "split");
+  EXPECT_EQ(a.updates, b.updates);
+  EXPECT_EQ(a.actions, b.actions);
+  EXPECT_EQ(a.losses, b.losses);
+  // The comparison can fail: another seed for the random warm-up gives another learner.
+  cfg.train.seed = 1;
+  options.out_dir = dir / "other";
+  options.resume = false;
+  RunTraining(cfg, options);
+  EXPECT_NE(Probe(cfg, dir / "other").losses, a.losses);
+  fs::remove_all(dir);
+}
+
+TEST(TrainConfigTest, OneThreadBudget) {
+  TrainConfig c = LoadConfig<TrainConfig>("", {"train.threads=4"});
+  TrainConfig r = ResolveTrainConfig(c, "");
+  EXPECT_EQ(r.learner.torch_threads, 2);
+  EXPECT_EQ(r.env.threads, 2);
+  c.train.synchronous = true;
+  r = ResolveTrainConfig(c, "");
+  EXPECT_EQ(r.learner.torch_threads, 4);
+  EXPECT_EQ(r.env.threads, 4);
+  c = LoadConfig<TrainConfig>("", {"train.threads=2"});
+  r = ResolveTrainConfig(c, "");
+  EXPECT_EQ(r.learner.torch_threads, 1);
+  EXPECT_EQ(r.env.threads, 1);
+  // Explicit values win (the other gets the rest), but not past the budget.
+  c = LoadConfig<TrainConfig>("", {"train.threads=4", "env.threads=3"});
+  r = ResolveTrainConfig(c, "");
+  EXPECT_EQ(r.env.threads, 3);
+  EXPECT_EQ(r.learner.torch_threads, 1);
+  c = LoadConfig<TrainConfig>("", {"train.threads=4", "env.threads=3", "learner.torch_threads=2"});
+  try {
+    ResolveTrainConfig(c, "");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("train.threads"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrainConfigTest, AutoScenesPickTheMapsOrGeneratedPlans) {
+  TrainConfig c = LoadConfig<TrainConfig>("", {"env.scenes=auto", "maps.dir=/no/such/dir"});
+  const char* saved = std::getenv("SOCNAV_MAPS");
+  const std::string keep = saved ? saved : "";
+  ::unsetenv("SOCNAV_MAPS");
+  EXPECT_EQ(ResolveTrainConfig(c, "").env.scenes, "proc");
+  const fs::path maps = socnav::testing::IgibsonMapsDir();
+  if (!maps.empty()) {
+    c.maps.dir = maps.string();
+    EXPECT_EQ(ResolveTrainConfig(c, "").env.scenes, "igibson");
+  }
+  if (saved) ::setenv("SOCNAV_MAPS", keep.c_str(), 1);
 }
 
 TEST(TrainResumeTest, StopFlagCheckpointsAndReturns) {
