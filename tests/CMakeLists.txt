@@ -47,3 +47,12 @@ if(bench_sources)
   target_link_libraries(bench_kernels PRIVATE socnav_engine benchmark::benchmark_main)
   target_compile_definitions(bench_kernels PRIVATE SOCNAV_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 endif()
+
+# socnav crowd against the RVO2 library itself (experiments/rvo2/run.sh): RVO2's sources come
+# from npm at run time, so the check needs the registry; labelled `slow` (out of the default
+# run) and `rvo2`: `ctest --test-dir build -L rvo2`.
+add_test(NAME rvo2_reference_trajectories
+         COMMAND bash ${CMAKE_SOURCE_DIR}/experiments/rvo2/run.sh)
+set_tests_properties(rvo2_reference_trajectories PROPERTIES
+  LABELS "slow;rvo2" TIMEOUT 600
+  ENVIRONMENT "SOCNAV=$<TARGET_FILE:socnav>")
