@@ -190,6 +190,11 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
 
 double ValidateCheckpoint(const TrainConfig& config, const fs::path& checkpoint,
                           const fs::path& out_dir) {
+  return ValidateLocalPlanner(config, "sac:" + checkpoint.string(), out_dir);
+}
+
+double ValidateLocalPlanner(const TrainConfig& config, const std::string& local,
+                            const fs::path& out_dir) {
   RegisterSacLocalPolicy();
   EvalRunConfig ev;
   static_cast<WorldConfig&>(ev) = static_cast<const WorldConfig&>(config);
@@ -199,7 +204,7 @@ double ValidateCheckpoint(const TrainConfig& config, const fs::path& checkpoint,
   ev.eval.modes = config.validation.modes;
   ev.eval.episodes = config.validation.episodes;
   ev.eval.seed = config.validation.seed;
-  ev.eval.local = "sac:" + checkpoint.string();
+  ev.eval.local = local;
   ev.eval.num_envs = config.validation.num_envs;
   ev.eval.threads = config.env.threads;
   ev.global = config.global;  // ResolveEvalConfig switches it to eval mode
@@ -291,6 +296,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   }
   const int64_t steps_at_start = env_steps;
   const int64_t updates_at_start = learner.updates();
+  const auto t_start = Clock::now();  // this session's clock (budget_minutes, wall_s)
   if (options.progress) {
     std::fprintf(stderr, "train: %s -> %s; %d envs on %s/train, %s global planner, encoder %s\n",
                  cfg.train.name.c_str(), dir.string().c_str(), n, cfg.env.scenes.c_str(),
@@ -411,7 +417,26 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
     return final_dir;
   };
   nlohmann::json last_val;
+  // The baselines' validation SR, once per run folder: the reference lines of the curve.
+  auto validate_baselines = [&] {
+    for (const std::string& b : cfg.validation.baselines) {
+      const fs::path out = dir / "val" / ("baseline-" + b);
+      if (fs::exists(out / "summary.json")) continue;
+      const double sr = ValidateLocalPlanner(cfg, b, out);
+      nlohmann::json line = {{"baseline", b}, {"sr", sr}};
+      try {
+        line["pooled"] =
+            nlohmann::json::parse(ReadFile(out / "summary.json"))["pooled"];
+      } catch (const std::exception&) {
+      }
+      std::ofstream(dir / "validation.jsonl", std::ios::app) << line.dump() << "\n";
+      if (options.progress)
+        std::fprintf(stderr, "%strain: validation of the %s baseline: SR %.1f%%\n",
+                     tty ? "\n" : "", b.c_str(), sr);
+    }
+  };
   auto validate = [&](const fs::path& ckpt) {
+    validate_baselines();
     const auto t0 = Clock::now();
     const double sr =
         ValidateCheckpoint(cfg, ckpt / kLearnerFile, dir / "val" / StepName(env_steps));
@@ -429,7 +454,8 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
     tb.Flush();
     // validation.jsonl: one line per validation with the pooled summary of the eval.
     nlohmann::json line = {{"env_steps", env_steps}, {"checkpoint", ckpt.filename().string()},
-                           {"best", best}};
+                           {"best", best}, {"wall_s", Seconds(t_start, Clock::now())},
+                           {"updates", learner.updates()}};
     try {
       line["pooled"] = nlohmann::json::parse(ReadFile(dir / "val" / StepName(env_steps) /
                                                       "summary.json"))["pooled"];
@@ -453,7 +479,6 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       std::max<int64_t>(cfg.learner.batch_size,
                         std::min<int64_t>(cfg.train.warmup_steps, cfg.replay.capacity));
   EpisodeStats interval_stats, recent;
-  const auto t_start = Clock::now();
   // The steady state for the result's rates: from the first step that allowed updates.
   auto t_learn0 = t_start;
   int64_t steps_learn0 = env_steps, updates_learn0 = updates;

@@ -98,6 +98,9 @@ struct ValidationConfig {
   std::vector<std::string> modes = {"coop"};
   uint64_t seed = 1000;
   int num_envs = 16;
+  // Local planners validated once per run on the same episodes, as references for the curve
+  // (validation.jsonl lines with "baseline"); [] for none.
+  std::vector<std::string> baselines = {"straight"};
   template <class V> void Visit(V& v) {
     v.Field("interval_steps", interval_steps, Range{0, 1e15});
     v.Field("episodes", episodes, Range{1, 1 << 20});
@@ -105,6 +108,7 @@ struct ValidationConfig {
     v.Field("modes", modes);
     v.Field("seed", seed);
     v.Field("num_envs", num_envs, Range{1, 4096});
+    v.Field("baselines", baselines);
   }
 };
 
@@ -162,9 +166,12 @@ TrainConfig ResolveTrainConfig(const TrainConfig& config, const std::string& con
 // nothing to resume with it; ConfigError/InputError from the config, maps and checkpoints.
 TrainResult RunTraining(const TrainConfig& config, const TrainOptions& options);
 
-// Validation SR (percent) of a learner checkpoint via RunEval; writes the eval into out_dir.
+// Validation SR (percent) of a learner checkpoint, or of any local planner spec, via RunEval on
+// the validation episodes; writes the eval into out_dir.
 double ValidateCheckpoint(const TrainConfig& config, const std::filesystem::path& checkpoint,
                           const std::filesystem::path& out_dir);
+double ValidateLocalPlanner(const TrainConfig& config, const std::string& local,
+                            const std::filesystem::path& out_dir);
 
 // Makes MakeLocalPolicy accept "sac:<checkpoint>" (deterministic actions) through the engine's
 // factory hook (engine/policy_registry.h): the engine cannot depend on learner/, and a static

@@ -1,21 +1,20 @@
-# A first training run in a few minutes on generated floor plans (no map files needed):
-# 2,000 random warm-up steps, 60,000 env steps, a checkpoint and a validation every 20,000.
+# A first training run in ten minutes (the main job, scripts/main.sh): the RRL preset on the
+# iGibson train scenes when their maps are present, else on generated floor plans; the learner
+# at its full rate (about 50 updates/s, 30k updates), a validation every 250k env steps.
 #
 #   socnav train configs/train/quick.yaml                  # -> runs/quick/
-#   socnav eval configs/eval/quick.yaml --local sac:runs/quick/checkpoints/best.ckpt
+#   socnav eval configs/eval/main.yaml --local sac:runs/quick/checkpoints/best.ckpt
 extends: rrl.yaml
 replay:
-  capacity: 100000
+  capacity: 300000       # ~1.1 GiB
 train:
-  num_envs: 16
-  updates_per_step: 0.02
-  warmup_steps: 2000
-  log_interval: 5000
-  budget_steps: 60000
+  warmup_steps: 10000
+  log_interval: 50000
+  budget_steps: 0
   budget_minutes: 10
 checkpoint:
-  interval_steps: 20000
+  interval_steps: 250000
   keep_last: 2
 validation:
-  interval_steps: 20000
-  episodes: 5
+  interval_steps: 250000
+  episodes: 10

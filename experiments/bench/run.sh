@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs the engine's benchmarks and appends one JSON line per measurement to
 # experiments/bench/results.jsonl, each tagged with the commit, the machine and the command.
-#   bash experiments/bench/run.sh [plan|env|kernels|all]
+#   bash experiments/bench/run.sh [plan|env|dwa|learner|train|kernels|all]
 # Run it on a quiet machine: other processes on the 2 cores distort every figure.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -41,6 +41,14 @@ if [[ $what == env || $what == all ]]; then
 fi
 if [[ $what == dwa || $what == all ]]; then
   record $bin bench dwa --json
+fi
+if [[ $what == learner || $what == all ]]; then
+  for encoder in rays cnn; do
+    record $bin bench learner --encoder $encoder --batch 256 --json
+  done
+fi
+if [[ $what == train || $what == all ]]; then
+  record $bin bench train --json --seconds 60
 fi
 if [[ $what == kernels || $what == all ]]; then
   build/tests/bench_kernels --benchmark_filter='Orca|Sense' --benchmark_repetitions=3 \

@@ -98,6 +98,18 @@ TEST_F(TrainTest, ShortRunWritesConfigMetricsAndCheckpoints) {
   EXPECT_TRUE(fs::exists(dir / "checkpoints" / "best.ckpt"));
   EXPECT_GE(first_->best_val_sr, 0.0);
   EXPECT_TRUE(fs::exists(dir / "val" / "ckpt-000000000400" / "summary.json"));
+  // validation.jsonl: the straight baseline once, then one line per validation.
+  std::ifstream in(dir / "validation.jsonl");
+  std::vector<nlohmann::json> val;
+  for (std::string line; std::getline(in, line);) val.push_back(nlohmann::json::parse(line));
+  ASSERT_EQ(val.size(), 3u);
+  EXPECT_EQ(val[0]["baseline"], "straight");
+  EXPECT_GE(val[0]["sr"].get<double>(), 0.0);
+  EXPECT_TRUE(fs::exists(dir / "val" / "baseline-straight" / "summary.json"));
+  EXPECT_EQ(val[1]["env_steps"].get<int64_t>(), 400);
+  EXPECT_EQ(val[2]["env_steps"].get<int64_t>(), 800);
+  EXPECT_GE(val[2]["wall_s"].get<double>(), val[1]["wall_s"].get<double>());
+  EXPECT_TRUE(val[2]["pooled"].contains("sr"));
 }
 
 // Reads TFRecords back, checking every length and CRC; returns the payloads.
