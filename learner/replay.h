@@ -112,8 +112,9 @@ class ReplayBuffer {
   const ObsSpec& spec() const { return spec_; }
   int num_envs() const { return num_envs_; }
 
-  // Whole-buffer checkpoint (a validated header, then the arrays), written atomically. Load
-  // requires a buffer built with the same spec, capacity and env count, and says what differs.
+  // Whole-buffer checkpoint as an HDF5 file (one dataset per array, the counters as
+  // attributes, a checksum over the data), written atomically. Load requires a buffer built
+  // with the same spec, capacity and env count, and says what differs.
   void Save(const std::filesystem::path& path) const;
   void Load(const std::filesystem::path& path);
 

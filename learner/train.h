@@ -19,7 +19,7 @@
 //
 // Run folder (options.out_dir): config.yaml (resolved), metrics.jsonl (one object per log
 // interval, appended on resume), checkpoints/ckpt-<env steps>/ {learner.ckpt, state.json,
-// replay.bin when checkpoint.replay}, checkpoints/latest (the newest folder's name),
+// replay.h5 when checkpoint.replay}, checkpoints/latest (the newest folder's name),
 // checkpoints/best.ckpt + best.json (highest validation SR), val/<ckpt name>/ (the eval
 // outputs) and validation.jsonl (one line per validation with the pooled summary), and a
 // TensorBoard event file per session with the metrics' scalars (learner/tb_writer.h). A
@@ -27,7 +27,9 @@
 // leaves either the old or the new one. Resume restores the networks, optimisers, alpha and
 // counters (and the replay with checkpoint.replay); envs restart fresh episodes on a seed
 // derived from the step count, and updates run asynchronously, so a resumed run continues the
-// counters and the learning, not bit-for-bit the same trajectory.
+// counters and the learning, not bit-for-bit the same trajectory. With train.synchronous the
+// updates run on the collecting thread and every checkpoint restarts the episodes the way a
+// resume does, so a resumed run (with its replay) continues exactly.
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
