@@ -23,7 +23,7 @@ for local in "sac:$ckpt" dwa straight; do
   "$socnav" eval configs/eval/main.yaml --local "$local" --out "$out/eval-$name" --force --quiet \
     > "$out/eval-$name.log"
   # The pooled row of each planner, under the first one's description and header.
-  rows=$(grep -E '^\| ' "$out/eval-$name/table.md")
+  rows=$(grep -E '^\|' "$out/eval-$name/table.md")
   if [ ! -s "$table" ]; then
     sed -n 3p "$out/eval-$name/table.md" > "$table"
     echo >> "$table"
