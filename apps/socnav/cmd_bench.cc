@@ -91,6 +91,21 @@ double Percentile(const std::vector<double>& sorted, double q) {
   return sorted[std::min(sorted.size(), std::max<size_t>(rank, 1)) - 1];
 }
 
+// Per-plan times summarised: sorted for percentiles, with the mean and the maximum.
+struct Timings {
+  std::vector<double> sorted;
+  double mean = 0, max = 0;
+  explicit Timings(std::vector<double> ms) : sorted(std::move(ms)) {
+    std::sort(sorted.begin(), sorted.end());
+    for (double t : sorted) mean += t;
+    if (!sorted.empty()) {
+      mean /= double(sorted.size());
+      max = sorted.back();
+    }
+  }
+  double p(double q) const { return Percentile(sorted, q); }
+};
+
 // A full replan (costmap, A*, waypoints, restore) with the GlobalPlanner, one thread.
 int RunBenchReplan(const BenchPlanArgs& args, const WorldConfig& config,
                    const std::vector<PlanningMap>& maps, const std::vector<std::string>& specs,
@@ -133,10 +148,7 @@ int RunBenchReplan(const BenchPlanArgs& args, const WorldConfig& config,
     too_long += result.fallback == PlanFallback::kTooLong;
     start_blocked += result.fallback == PlanFallback::kStartBlocked;
   }
-  double total_ms = 0;
-  for (double t : ms) total_ms += t;
-  std::vector<double> sorted = ms;
-  std::sort(sorted.begin(), sorted.end());
+  const Timings t(ms);
   const double n = double(requests.size());
 
   if (args.json) {
@@ -149,11 +161,11 @@ int RunBenchReplan(const BenchPlanArgs& args, const WorldConfig& config,
     j["fallback_no_path"] = no_path;
     j["fallback_too_long"] = too_long;
     j["fallback_start_blocked"] = start_blocked;
-    j["median_ms"] = Percentile(sorted, 0.5);
-    j["p95_ms"] = Percentile(sorted, 0.95);
-    j["p99_ms"] = Percentile(sorted, 0.99);
-    j["mean_ms"] = total_ms / n;
-    j["max_ms"] = sorted.back();
+    j["median_ms"] = t.p(0.5);
+    j["p95_ms"] = t.p(0.95);
+    j["p99_ms"] = t.p(0.99);
+    j["mean_ms"] = t.mean;
+    j["max_ms"] = t.max;
     j["expansions_per_plan"] = double(expansions) / n;
     j["mean_geodesic_m"] = geodesic_m / n;
     j["mean_path_m"] = found ? path_m / found : 0.0;  // of the plans found
@@ -171,7 +183,7 @@ int RunBenchReplan(const BenchPlanArgs& args, const WorldConfig& config,
               args.planner.c_str(), conn.c_str(), maps.size(), source.c_str(), requests.size(),
               config.episode.min_path_m, config.episode.max_path_m, geodesic_m / n, args.peds);
   std::printf("  median %.4f ms, p95 %.4f ms, mean %.4f ms, max %.4f ms per plan\n",
-              Percentile(sorted, 0.5), Percentile(sorted, 0.95), total_ms / n, sorted.back());
+              t.p(0.5), t.p(0.95), t.mean, t.max);
   std::printf("  %.0f expansions per plan, %d of %zu found (no path %d, too long %d, start "
               "blocked %d)\n",
               double(expansions) / n, found, requests.size(), no_path, too_long, start_blocked);
@@ -235,10 +247,7 @@ int RunBenchPlan(const BenchPlanArgs& args) {
     expansions += path.expansions;
     found += path.found;
   }
-  double total_ms = 0;
-  for (double t : ms) total_ms += t;
-  std::vector<double> sorted = ms;
-  std::sort(sorted.begin(), sorted.end());
+  const Timings t(ms);
   const double n = double(queries.size());
 
   if (args.json) {
@@ -246,10 +255,10 @@ int RunBenchPlan(const BenchPlanArgs& args) {
     j["bench"] = "plan";
     j["plans"] = queries.size();
     j["found"] = found;
-    j["median_ms"] = Percentile(sorted, 0.5);
-    j["p95_ms"] = Percentile(sorted, 0.95);
-    j["mean_ms"] = total_ms / n;
-    j["max_ms"] = sorted.back();
+    j["median_ms"] = t.p(0.5);
+    j["p95_ms"] = t.p(0.95);
+    j["mean_ms"] = t.mean;
+    j["max_ms"] = t.max;
     j["expansions_per_plan"] = double(expansions) / n;
     j["mean_path_m"] = path_m / n;
     j["connectivity"] = conn;
@@ -265,7 +274,7 @@ int RunBenchPlan(const BenchPlanArgs& args) {
               conn.c_str(), maps.size(), source.c_str(), queries.size(), config.episode.min_path_m,
               config.episode.max_path_m, path_m / n);
   std::printf("  median %.4f ms, p95 %.4f ms, mean %.4f ms, max %.4f ms per plan\n",
-              Percentile(sorted, 0.5), Percentile(sorted, 0.95), total_ms / n, sorted.back());
+              t.p(0.5), t.p(0.95), t.mean, t.max);
   std::printf("  %.0f expansions per plan, %d of %zu found\n", double(expansions) / n, found,
               queries.size());
   return 0;

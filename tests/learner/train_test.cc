@@ -387,21 +387,27 @@ TEST(TrainConfigTest, PresetsLoad) {
   EXPECT_EQ(LoadConfig<TrainConfig>(dir / "rl_baseline.yaml").reward.preset, "rl_baseline");
 }
 
+// A 200-step run without validation in a fresh folder; `options` is set up to resume it.
+fs::path ShortRun(const std::string& name, const TrainConfig& cfg, TrainOptions* options) {
+  const fs::path dir = socnav::testing::TempDir(name);
+  options->out_dir = dir;
+  options->budget_steps = 200;
+  options->progress = false;
+  RunTraining(cfg, *options);
+  options->resume = true;
+  options->budget_steps = 400;
+  return dir;
+}
+
 TEST(TrainResumeTest, CorruptCheckpointIsRefused) {
-  const fs::path dir = socnav::testing::TempDir("train_corrupt");
   TrainConfig cfg = SmallConfig();
   cfg.validation.interval_steps = 0;
   TrainOptions options;
-  options.out_dir = dir;
-  options.budget_steps = 200;
-  options.progress = false;
-  RunTraining(cfg, options);
+  const fs::path dir = ShortRun("train_corrupt", cfg, &options);
   const fs::path ckpt = Latest(dir) / "learner.ckpt";
   std::string data = ReadFile(ckpt);
   data[data.size() / 2] ^= 0x5a;
   WriteFileAtomic(ckpt, data);
-  options.resume = true;
-  options.budget_steps = 400;
   try {
     RunTraining(cfg, options);
     FAIL() << "no error";
@@ -415,17 +421,11 @@ TEST(TrainResumeTest, CorruptCheckpointIsRefused) {
 }
 
 TEST(TrainResumeTest, MismatchedArchitectureIsRefused) {
-  const fs::path dir = socnav::testing::TempDir("train_mismatch");
   TrainConfig cfg = SmallConfig();
   cfg.validation.interval_steps = 0;
   TrainOptions options;
-  options.out_dir = dir;
-  options.budget_steps = 200;
-  options.progress = false;
-  RunTraining(cfg, options);
+  const fs::path dir = ShortRun("train_mismatch", cfg, &options);
   cfg.learner.hidden = {64, 64};
-  options.resume = true;
-  options.budget_steps = 400;
   try {
     RunTraining(cfg, options);
     FAIL() << "no error";
