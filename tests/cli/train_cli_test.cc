@@ -82,6 +82,49 @@ TEST(TrainCli, BadKeyAndMissingConfig) {
   EXPECT_FALSE(fs::exists(dir / "run"));
 }
 
+// SIGKILL (no chance to save) while checkpoints are being written: the run folder still names a
+// complete checkpoint, and --resume goes on from it.
+TEST(TrainCli, ResumesAfterAKill) {
+  const fs::path dir = testing::TempDir("train_cli_kill");
+  const fs::path out = dir / "run";
+  const std::string cmd = Small(out) +
+                          " validation.interval_steps=0 checkpoint.interval_steps=200"
+                          " checkpoint.replay=true --budget-steps 1000000 > " +
+                          (dir / "log").string() + " 2>&1";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), (char*)nullptr);
+    _exit(127);
+  }
+  // Kill it a little after its third checkpoint (the next one is then often being written).
+  const fs::path latest = out / "checkpoints" / "latest";
+  for (int i = 0; i < 3000; ++i) {
+    std::error_code ec;
+    if (fs::exists(latest, ec) && ReadFile(latest).find("600") != std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  const std::string name = ReadFile(latest);
+  const fs::path ckpt = out / "checkpoints" / name.substr(0, name.find('\n'));
+  ASSERT_TRUE(fs::exists(ckpt / "learner.ckpt")) << ckpt;
+  ASSERT_TRUE(fs::exists(ckpt / "replay.h5")) << ckpt;
+  const int64_t steps =
+      nlohmann::json::parse(ReadFile(ckpt / "state.json"))["env_steps"].get<int64_t>();
+  EXPECT_GE(steps, 600);
+  const auto r = RunCommand(Small(out) +
+                            " validation.interval_steps=0 checkpoint.interval_steps=200"
+                            " checkpoint.replay=true --quiet --resume --budget-steps " +
+                            std::to_string(steps + 200));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find(std::to_string(steps + 200) + " env steps"), std::string::npos)
+      << r.output;
+}
+
 TEST(TrainCli, SigintCheckpointsAndResumeContinues) {
   const fs::path dir = testing::TempDir("train_cli_sigint");
   const fs::path out = dir / "run";
