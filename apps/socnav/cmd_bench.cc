@@ -106,16 +106,24 @@ struct Timings {
   double p(double q) const { return Percentile(sorted, q); }
 };
 
+// What `bench plan --config` reads: the world and the global planner's section.
+struct BenchPlanConfig : WorldConfig {
+  GlobalPlannerConfig global;
+  template <class V> void Visit(V& v) {
+    WorldConfig::Visit(v);
+    v.Field("global", global);
+  }
+};
+
 // A full replan (costmap, A*, waypoints, restore) with the GlobalPlanner, one thread.
-int RunBenchReplan(const BenchPlanArgs& args, const WorldConfig& config,
+int RunBenchReplan(const BenchPlanArgs& args, const BenchPlanConfig& config,
                    const std::vector<PlanningMap>& maps, const std::vector<std::string>& specs,
                    const std::string& source, const std::string& note, const std::string& conn) {
   if (args.peds < 0 || args.peds > kMaxPlanPeds)
     throw UsageError("--peds: must be in 0.." + std::to_string(kMaxPlanPeds));
   SocnavConfig world = config;
   world.planner.connectivity = conn;
-  const GlobalPlannerConfig params;  // the defaults of the `global` section
-  GlobalPlanner planner(ParseGlobalPlannerKind(args.planner), params, world);
+  GlobalPlanner planner(ParseGlobalPlannerKind(args.planner), config.global, world);
   AStarPlanner sampler(ParseConnectivity(conn));
   std::vector<GlobalPlanRequest> requests;
   double geodesic_m = 0;
@@ -192,7 +200,7 @@ int RunBenchReplan(const BenchPlanArgs& args, const WorldConfig& config,
 
 int RunBenchPlan(const BenchPlanArgs& args) {
   if (args.plans < 1) throw UsageError("--plans: must be at least 1");
-  const WorldConfig config = args.config.Load();
+  const BenchPlanConfig config = args.config.LoadAs<BenchPlanConfig>();
   const std::filesystem::path dir = ResolveMapsDir(config.maps.dir);
 
   // The iGibson test scenes when all are there, else generated plans (said in the output).

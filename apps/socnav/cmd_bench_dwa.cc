@@ -24,8 +24,17 @@ struct BenchDwaArgs {
   ConfigArgs config;
 };
 
+// What `bench dwa --config` reads: the world and the `dwa:` section.
+struct BenchDwaConfig : WorldConfig {
+  DwaConfig dwa;
+  template <class V> void Visit(V& v) {
+    WorldConfig::Visit(v);
+    v.Field("dwa", dwa);
+  }
+};
+
 int RunBenchDwa(const BenchDwaArgs& args) {
-  WorldConfig config = args.config.Load();
+  BenchDwaConfig config = args.config.LoadAs<BenchDwaConfig>();
   config.env.threads = args.threads;
   config.crowd.peds_min = config.crowd.peds_max = args.peds;
   std::string set = "proc";
@@ -40,7 +49,7 @@ int RunBenchDwa(const BenchDwaArgs& args) {
   config.env.scenes = set;
   config.env.split = "train";
   BatchEnv env(config, args.envs);
-  DwaPlanner dwa(DwaConfig{}, config.robot, config.sensor);
+  DwaPlanner dwa(config.dwa, config.robot, config.sensor);
   env.Reset();
   // Warm up (first resets, scratch buffers), then time the decisions only.
   const int warmup = std::max(10, args.steps / 10);

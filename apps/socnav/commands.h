@@ -22,6 +22,9 @@ struct ConfigArgs {
   std::string config_path;
   std::vector<std::string> overrides;
   WorldConfig Load() const { return LoadConfig<WorldConfig>(config_path, overrides); }
+  // A command's own config: the world plus its sections (e.g. `global:`, `dwa:`).
+  template <class C>
+  C LoadAs() const { return LoadConfig<C>(config_path, overrides); }
 };
 void AddConfigArgs(CLI::App* cmd, ConfigArgs* args);
 

@@ -139,5 +139,25 @@ TEST(BenchPlanCli, FallsBackToGeneratedPlansAndSaysSo) {
   EXPECT_EQ(j.at("plans").get<int>(), 20);
 }
 
+// The `global:` section reaches the planner (and `dwa:` the DWA benchmark); a wrong key is
+// refused with the nearest valid one.
+TEST(BenchPlanCli, ReadsTheGlobalAndDwaSections) {
+  const std::string bin = SOCNAV_BINARY;
+  auto expansions = [&](const std::string& extra) {
+    const auto r = RunCommand(bin + " bench plan --json --plans 60 --planner ppp --peds 5" + extra);
+    EXPECT_EQ(r.status, 0) << r.output;
+    return nlohmann::json::parse(r.output).at("expansions_per_plan").get<double>();
+  };
+  EXPECT_NE(expansions(""), expansions(" global.ppp.sigma_along_m=2.5"));
+  const auto bad = RunCommand(bin + " bench plan --plans 5 global.ppp.sigma_alng_m=2");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("sigma_along_m"), std::string::npos) << bad.output;
+  const auto dwa = RunCommand(bin + " bench dwa --json --steps 20 dwa.v_sample=5");
+  EXPECT_EQ(dwa.status, 2) << dwa.output;
+  EXPECT_NE(dwa.output.find("dwa.v_samples"), std::string::npos) << dwa.output;
+  const auto ok = RunCommand(bin + " bench dwa --json --steps 20 dwa.v_samples=5");
+  EXPECT_EQ(ok.status, 0) << ok.output;
+}
+
 }  // namespace
 }  // namespace socnav
