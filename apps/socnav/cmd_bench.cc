@@ -104,7 +104,27 @@ struct Timings {
     }
   }
   double p(double q) const { return Percentile(sorted, q); }
+  void ToJson(nlohmann::json& j) const {
+    j["median_ms"] = p(0.5);
+    j["p95_ms"] = p(0.95);
+    j["mean_ms"] = mean;
+    j["max_ms"] = max;
+  }
+  void Print() const {
+    std::printf("  median %.4f ms, p95 %.4f ms, mean %.4f ms, max %.4f ms per plan\n", p(0.5),
+                p(0.95), mean, max);
+  }
 };
+
+// The JSON keys both plan benchmarks end with: where the maps came from and how they ran.
+void SourceToJson(nlohmann::json& j, const std::string& conn, const std::string& source,
+                  const std::vector<std::string>& specs, const std::string& note) {
+  j["connectivity"] = conn;
+  j["source"] = source;
+  j["maps"] = specs;
+  j["threads"] = 1;
+  if (!note.empty()) j["note"] = note;
+}
 
 // What `bench plan --config` reads: the world and the global planner's section.
 struct BenchPlanConfig : WorldConfig {
@@ -169,19 +189,12 @@ int RunBenchReplan(const BenchPlanArgs& args, const BenchPlanConfig& config,
     j["fallback_no_path"] = no_path;
     j["fallback_too_long"] = too_long;
     j["fallback_start_blocked"] = start_blocked;
-    j["median_ms"] = t.p(0.5);
-    j["p95_ms"] = t.p(0.95);
+    t.ToJson(j);
     j["p99_ms"] = t.p(0.99);
-    j["mean_ms"] = t.mean;
-    j["max_ms"] = t.max;
     j["expansions_per_plan"] = double(expansions) / n;
     j["mean_geodesic_m"] = geodesic_m / n;
     j["mean_path_m"] = found ? path_m / found : 0.0;  // of the plans found
-    j["connectivity"] = conn;
-    j["source"] = source;
-    j["maps"] = specs;
-    j["threads"] = 1;
-    if (!note.empty()) j["note"] = note;
+    SourceToJson(j, conn, source, specs, note);
     std::printf("%s\n", j.dump().c_str());
     return 0;
   }
@@ -190,8 +203,7 @@ int RunBenchReplan(const BenchPlanArgs& args, const BenchPlanConfig& config,
               "%zu plans of %g-%g m (mean %.2f m), %d pedestrians near the path\n",
               args.planner.c_str(), conn.c_str(), maps.size(), source.c_str(), requests.size(),
               config.episode.min_path_m, config.episode.max_path_m, geodesic_m / n, args.peds);
-  std::printf("  median %.4f ms, p95 %.4f ms, mean %.4f ms, max %.4f ms per plan\n",
-              t.p(0.5), t.p(0.95), t.mean, t.max);
+  t.Print();
   std::printf("  %.0f expansions per plan, %d of %zu found (no path %d, too long %d, start "
               "blocked %d)\n",
               double(expansions) / n, found, requests.size(), no_path, too_long, start_blocked);
@@ -263,17 +275,10 @@ int RunBenchPlan(const BenchPlanArgs& args) {
     j["bench"] = "plan";
     j["plans"] = queries.size();
     j["found"] = found;
-    j["median_ms"] = t.p(0.5);
-    j["p95_ms"] = t.p(0.95);
-    j["mean_ms"] = t.mean;
-    j["max_ms"] = t.max;
+    t.ToJson(j);
     j["expansions_per_plan"] = double(expansions) / n;
     j["mean_path_m"] = path_m / n;
-    j["connectivity"] = conn;
-    j["source"] = source;
-    j["maps"] = specs;
-    j["threads"] = 1;
-    if (!note.empty()) j["note"] = note;
+    SourceToJson(j, conn, source, specs, note);
     std::printf("%s\n", j.dump().c_str());
     return 0;
   }
@@ -281,8 +286,7 @@ int RunBenchPlan(const BenchPlanArgs& args) {
   std::printf("A* (%s-connected, one thread) on %zu %s maps, %zu plans of %g-%g m (mean %.2f m)\n",
               conn.c_str(), maps.size(), source.c_str(), queries.size(), config.episode.min_path_m,
               config.episode.max_path_m, path_m / n);
-  std::printf("  median %.4f ms, p95 %.4f ms, mean %.4f ms, max %.4f ms per plan\n",
-              t.p(0.5), t.p(0.95), t.mean, t.max);
+  t.Print();
   std::printf("  %.0f expansions per plan, %d of %zu found\n", double(expansions) / n, found,
               queries.size());
   return 0;
