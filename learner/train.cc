@@ -104,6 +104,18 @@ nlohmann::json NumOrNull(double sum, int64_t n) {
   return n ? nlohmann::json(sum / double(n)) : nlohmann::json();
 }
 
+// Appends `line` to the run's validation.jsonl with the pooled summary of the eval written to
+// `eval_dir`, or with `fallback`'s entries when that summary cannot be read.
+void AppendValidationLine(const fs::path& run_dir, const fs::path& eval_dir, nlohmann::json line,
+                          const nlohmann::json& fallback) {
+  try {
+    line["pooled"] = nlohmann::json::parse(ReadFile(eval_dir / "summary.json"))["pooled"];
+  } catch (const std::exception&) {
+    line.update(fallback);
+  }
+  std::ofstream(run_dir / "validation.jsonl", std::ios::app) << line.dump() << "\n";
+}
+
 // Checkpoint folders, oldest first.
 std::vector<fs::path> CheckpointFolders(const fs::path& dir) {
   std::vector<fs::path> out;
@@ -423,13 +435,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       const fs::path out = dir / "val" / ("baseline-" + b);
       if (fs::exists(out / "summary.json")) continue;
       const double sr = ValidateLocalPlanner(cfg, b, out);
-      nlohmann::json line = {{"baseline", b}, {"sr", sr}};
-      try {
-        line["pooled"] =
-            nlohmann::json::parse(ReadFile(out / "summary.json"))["pooled"];
-      } catch (const std::exception&) {
-      }
-      std::ofstream(dir / "validation.jsonl", std::ios::app) << line.dump() << "\n";
+      AppendValidationLine(dir, out, {{"baseline", b}, {"sr", sr}}, nlohmann::json::object());
       if (options.progress)
         std::fprintf(stderr, "%strain: validation of the %s baseline: SR %.1f%%\n",
                      tty ? "\n" : "", b.c_str(), sr);
@@ -438,8 +444,8 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   auto validate = [&](const fs::path& ckpt) {
     validate_baselines();
     const auto t0 = Clock::now();
-    const double sr =
-        ValidateCheckpoint(cfg, ckpt / kLearnerFile, dir / "val" / StepName(env_steps));
+    const fs::path out = dir / "val" / StepName(env_steps);
+    const double sr = ValidateCheckpoint(cfg, ckpt / kLearnerFile, out);
     const bool best = sr > best_sr;
     if (best) {
       best_sr = sr;
@@ -453,16 +459,11 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
     tb.Scalar("val/sr", env_steps, sr);
     tb.Flush();
     // validation.jsonl: one line per validation with the pooled summary of the eval.
-    nlohmann::json line = {{"env_steps", env_steps}, {"checkpoint", ckpt.filename().string()},
-                           {"best", best}, {"wall_s", Seconds(t_start, Clock::now())},
-                           {"updates", learner.updates()}};
-    try {
-      line["pooled"] = nlohmann::json::parse(ReadFile(dir / "val" / StepName(env_steps) /
-                                                      "summary.json"))["pooled"];
-    } catch (const std::exception&) {
-      line["sr"] = sr;
-    }
-    std::ofstream(dir / "validation.jsonl", std::ios::app) << line.dump() << "\n";
+    AppendValidationLine(dir, out,
+                         {{"env_steps", env_steps}, {"checkpoint", ckpt.filename().string()},
+                          {"best", best}, {"wall_s", Seconds(t_start, Clock::now())},
+                          {"updates", learner.updates()}},
+                         {{"sr", sr}});
     if (options.progress)
       std::fprintf(stderr, "%strain: validation at %s env steps: SR %.1f%%%s (%.1f s)\n",
                    tty ? "\n" : "", FormatCount(double(env_steps)).c_str(), sr,
@@ -504,6 +505,13 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
     return e;
   };
 
+  // New episodes in every env, their first observations into the replay.
+  auto begin_episodes = [&] {
+    env->Reset();
+    replanner->Update(*env);
+    std::lock_guard<std::mutex> lk(replay_mu);
+    replay.Start(CurrentObs(*env));
+  };
   // What a resume starts from, done after every checkpoint in the synchronous mode: fresh
   // episodes (the last transitions before it bootstrap, like a time limit) and a collection
   // policy with the learner's current weights.
@@ -511,24 +519,16 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
     replanner.reset();
     env = make_env(env_steps);
     replanner = std::make_unique<Replanner>(cfg.global, *env);
-    env->Reset();
-    replanner->Update(*env);
     std::fill(returns.begin(), returns.end(), 0.0);
     {
       std::lock_guard<std::mutex> pk(policy_mu);
       learner.CopyPolicyTo(policy.get());
     }
-    std::lock_guard<std::mutex> lk(replay_mu);
-    replay.Start(CurrentObs(*env));
+    begin_episodes();
   };
 
   try {
-    env->Reset();
-    replanner->Update(*env);
-    {
-      std::lock_guard<std::mutex> lk(replay_mu);
-      replay.Start(CurrentObs(*env));
-    }
+    begin_episodes();
     while (!budget_reached() && !(options.stop && options.stop->load())) {
       // Actions: uniform random during warm-up, else the stochastic policy (epsilon-random).
       const bool warm = env_steps < cfg.train.warmup_steps;
