@@ -255,15 +255,10 @@ void BatchEnv::StepEnv(int env, int thread) {
   const double moved = Dist(robot.x, robot.y, px0, py0);
   crowd_.vx[rslot] = float((robot.x - px0) / config_.robot.dt_s);
   crowd_.vy[rslot] = float((robot.y - py0) / config_.robot.dt_s);
-  float prev_x[64], prev_y[64];
-  for (int i = 0; i < capacity_; ++i) {
-    prev_x[i] = crowd_.px[crowd_.Slot(env, i)];
-    prev_y[i] = crowd_.py[crowd_.Slot(env, i)];
-  }
   SetPreferredVelocities(config_.orca, env, crowd_, paths_);
   OrcaComputeVelocities(config_.orca, obstacles_, crowd_, env, env + 1, workspace_->scratch(thread));
   OrcaCommit(config_.orca, obstacles_, crowd_, env, env + 1);
-  UpdatePedestrians(*walk_maps_[s.scene], config_.crowd, config_.orca, env, prev_x, prev_y, s.rng, planners_[thread],
+  UpdatePedestrians(*walk_maps_[s.scene], config_.crowd, config_.orca, env, s.rng, planners_[thread],
                     crowd_, paths_);
 
   if (BrokenState(env)) {

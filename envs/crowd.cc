@@ -11,6 +11,8 @@ void AssignGoal(const PlanningMap& map, const CrowdConfig& crowd, int slot, Rng&
   paths.wp_count[slot] = 0;
   paths.wp_next[slot] = 0;
   paths.stuck[slot] = 0;
+  paths.anchor_x[slot] = state.px[slot];
+  paths.anchor_y[slot] = state.py[slot];
   ++paths.goals_assigned[slot];
   int cx, cy;
   if (!map.grid.WorldToCell(state.px[slot], state.py[slot], &cx, &cy)) return;
@@ -57,6 +59,8 @@ PedPaths::PedPaths(int num_envs, int capacity_)
       wp_count(size_t(num_envs) * capacity_),
       wp_next(size_t(num_envs) * capacity_),
       stuck(size_t(num_envs) * capacity_),
+      anchor_x(size_t(num_envs) * capacity_),
+      anchor_y(size_t(num_envs) * capacity_),
       goals_assigned(size_t(num_envs) * capacity_) {}
 
 void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const CrowdConfig& crowd,
@@ -125,15 +129,21 @@ void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state, 
 }
 
 void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, const OrcaConfig& orca,
-                       int env, const float* prev_x, const float* prev_y, Rng& rng,
-                       AStarPlanner& planner, CrowdState& state, PedPaths& paths) {
-  const float min_step = float(crowd.stuck_fraction * orca.pref_speed * orca.dt);
+                       int env, Rng& rng, AStarPlanner& planner, CrowdState& state, PedPaths& paths) {
+  const float progress = float(crowd.stuck_steps * crowd.stuck_fraction * orca.pref_speed * orca.dt);
   const float goal_r2 = float(crowd.goal_radius_m * crowd.goal_radius_m);
   for (int i = 1; i < state.capacity(); ++i) {
     const int s = state.Slot(env, i);
     if (!state.active[s]) continue;
-    const float mx = state.px[s] - prev_x[i], my = state.py[s] - prev_y[i];
-    paths.stuck[s] = (mx * mx + my * my < min_step * min_step) ? paths.stuck[s] + 1 : 0;
+    const float mx = state.px[s] - paths.anchor_x[s], my = state.py[s] - paths.anchor_y[s];
+    if (mx * mx + my * my >= progress * progress) {
+      // Progress: a new window starts here.
+      paths.stuck[s] = 0;
+      paths.anchor_x[s] = state.px[s];
+      paths.anchor_y[s] = state.py[s];
+    } else {
+      ++paths.stuck[s];
+    }
     // Advance past reached waypoints.
     while (paths.wp_next[s] < paths.wp_count[s]) {
       const int k = s * PedPaths::kMaxWaypoints + paths.wp_next[s];

@@ -1,7 +1,10 @@
 #pragma once
 // Pedestrian behaviour on top of the ORCA state (protocol.md, "Pedestrians"): each pedestrian
 // walks to a random reachable goal along a sparse A* path, gets a new goal on arrival (within
-// goal_radius_m) or after stuck_steps steps without progress. Slot 0 of every env is the robot
+// goal_radius_m) or after stuck_steps steps without progress: it has not got
+// stuck_steps * stuck_fraction * pref_speed * dt (0.1 m) away from where it was stuck_steps steps
+// ago. A window, not a per-step speed test: ORCA agents held by the robot or each other jitter
+// by a few millimetres a step, and one larger twitch must not restart the count. Slot 0 of every env is the robot
 // (an externally driven ORCA agent when cooperative, inactive when uncooperative); pedestrians
 // occupy slots 1..n.
 //
@@ -24,8 +27,8 @@ struct CrowdConfig {
   int peds_max = 5;
   std::string mode = "coop";         // coop | uncoop | mixed (50 % per episode)
   double goal_radius_m = 0.3;        // a path waypoint counts as reached within this distance
-  int stuck_steps = 20;              // consecutive steps without progress before a new goal
-  double stuck_fraction = 0.1;       // "no progress": moved less than this * pref_speed * dt
+  int stuck_steps = 20;              // steps without progress before a new goal
+  double stuck_fraction = 0.1;       // "no progress": under this * pref_speed on average over them
   double waypoint_spacing_m = 1.0;   // sparse A* path
   double spawn_robot_clearance_m = 1.0;  // from the robot's start (2 * ORCA radius, as the code)
   double spawn_separation_m = 1.0;   // between pedestrians at spawn (tried, then relaxed)
@@ -53,7 +56,8 @@ struct PedPaths {
   int capacity;
   std::vector<float> wp_x, wp_y;  // [slot * kMaxWaypoints + k]
   std::vector<int16_t> wp_count, wp_next;
-  std::vector<int16_t> stuck;
+  std::vector<int16_t> stuck;        // steps since the pedestrian was last at the anchor
+  std::vector<float> anchor_x, anchor_y;  // where the current no-progress window began
   // Resets (new goal) over the episode, for logs.
   std::vector<int32_t> goals_assigned;
 };
@@ -68,11 +72,10 @@ void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const 
 // Preferred velocities toward each pedestrian's next path waypoint.
 void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state, const PedPaths& paths);
 
-// After ORCA moved the pedestrians (from prev_x/prev_y, slot-indexed for this env): advances
-// path waypoints, counts stuck steps, assigns new goals on arrival or when stuck. `ped_map` is
-// the pedestrians' planning map (see above).
+// After ORCA moved the pedestrians: advances path waypoints, counts steps without progress,
+// assigns new goals on arrival or when stuck. `ped_map` is the pedestrians' planning map (see
+// above).
 void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, const OrcaConfig& orca,
-                       int env, const float* prev_x, const float* prev_y, Rng& rng,
-                       AStarPlanner& planner, CrowdState& state, PedPaths& paths);
+                       int env, Rng& rng, AStarPlanner& planner, CrowdState& state, PedPaths& paths);
 
 }  // namespace socnav

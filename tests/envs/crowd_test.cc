@@ -26,6 +26,16 @@ struct CrowdFixture : ::testing::Test {
     *x = map.grid.CellCenterX(cell % map.grid.width());
     *y = map.grid.CellCenterY(cell / map.grid.width());
   }
+  // One uncooperative pedestrian (slot 1) in `state` / `paths` of one env with capacity 2.
+  CrowdState one_state{1, 2};
+  PedPaths one_paths{1, 2};
+  Rng one_rng{9};
+  void SpawnOne() {
+    double rx, ry;
+    RobotCell(&rx, &ry);
+    SpawnCrowd(map, ped_map, crowd, orca, 0, 1, false, rx, ry, one_rng, planner, one_state, one_paths);
+  }
+  void UpdateOne() { UpdatePedestrians(ped_map, crowd, orca, 0, one_rng, planner, one_state, one_paths); }
 };
 
 TEST_F(CrowdFixture, SpawnPlacesPedestriansOnFreeCellsAwayFromTheRobot) {
@@ -67,7 +77,7 @@ TEST_F(CrowdFixture, PedestriansWalkTheirPathsAndGetNewGoals) {
     for (int i = 0; i < 4; ++i) px[i] = state.px[i], py[i] = state.py[i];
     SetPreferredVelocities(orca, 0, state, paths);
     OrcaStep(orca, table, state, ws);
-    UpdatePedestrians(ped_map, crowd, orca, 0, px, py, rng, planner, state, paths);
+    UpdatePedestrians(ped_map, crowd, orca, 0, rng, planner, state, paths);
     for (int i = 1; i < 4; ++i) {
       walked += std::hypot(state.px[i] - px[i], state.py[i] - py[i]);
       // Never inside a wall.
@@ -85,19 +95,43 @@ TEST_F(CrowdFixture, PedestriansWalkTheirPathsAndGetNewGoals) {
 }
 
 TEST_F(CrowdFixture, StuckPedestrianGetsANewGoal) {
-  CrowdState state(1, 2);
-  PedPaths paths(1, 2);
-  double rx, ry;
-  RobotCell(&rx, &ry);
-  Rng rng(9);
-  SpawnCrowd(map, ped_map, crowd, orca, 0, 1, false, rx, ry, rng, planner, state, paths);
-  const int before = paths.goals_assigned[1];
-  float px[2] = {state.px[0], state.px[1]}, py[2] = {state.py[0], state.py[1]};
-  // Not moving at all for stuck_steps steps.
-  for (int t = 0; t < crowd.stuck_steps; ++t)
-    UpdatePedestrians(ped_map, crowd, orca, 0, px, py, rng, planner, state, paths);
-  EXPECT_EQ(paths.goals_assigned[1], before + 1);
-  EXPECT_EQ(paths.stuck[1], 0);
+  SpawnOne();
+  const int before = one_paths.goals_assigned[1];
+  // Not moving at all: a new goal after exactly stuck_steps steps.
+  for (int t = 0; t < crowd.stuck_steps - 1; ++t) UpdateOne();
+  EXPECT_EQ(one_paths.goals_assigned[1], before);
+  UpdateOne();
+  EXPECT_EQ(one_paths.goals_assigned[1], before + 1);
+  EXPECT_EQ(one_paths.stuck[1], 0);
+}
+
+// A pedestrian held in place by ORCA jitters: most steps a few millimetres, every third a
+// twitch of 9 mm (seen in a deadlock at a doorway). It never gets 0.1 m away, so it is stuck;
+// a per-step test (moved under 5 mm) would restart its count at every twitch.
+TEST_F(CrowdFixture, JitteringPedestrianIsStuck) {
+  SpawnOne();
+  const int before = one_paths.goals_assigned[1];
+  const float x0 = one_state.px[1];
+  for (int t = 0; t < crowd.stuck_steps; ++t) {
+    one_state.px[1] = x0 + ((t % 3 == 2) ? 0.009f : (t % 2 ? 0.003f : -0.003f));
+    UpdateOne();
+  }
+  EXPECT_EQ(one_paths.goals_assigned[1], before + 1);
+}
+
+// A pedestrian that walks slowly but steadily (0.1 m in fewer than stuck_steps steps) is not.
+TEST_F(CrowdFixture, SlowWalkerIsNotStuck) {
+  SpawnOne();
+  // Keep it far from its waypoint so that arrival cannot assign goals either.
+  one_paths.wp_x[1 * PedPaths::kMaxWaypoints] = one_state.px[1] + 1000.f;
+  one_paths.wp_count[1] = 1;
+  one_paths.wp_next[1] = 0;
+  const int before = one_paths.goals_assigned[1];
+  for (int t = 0; t < 10 * crowd.stuck_steps; ++t) {
+    one_state.px[1] += 0.006f;  // 6 mm a step: 0.1 m in 17 steps
+    UpdateOne();
+  }
+  EXPECT_EQ(one_paths.goals_assigned[1], before);
 }
 
 }  // namespace
