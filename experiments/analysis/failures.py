@@ -1,0 +1,84 @@
+#!/usr/bin/python3
+"""Why the failed episodes of a `socnav eval --trajectories` run failed.
+
+    /usr/bin/python3 experiments/analysis/failures.py runs/val-rrl/trajectories.h5 [--window 100]
+
+For each time-out it looks at the last --window steps and sorts it by the nearest pedestrian
+(median distance: "ped <= 1.3 m", "ped <= 2.5 m", "no ped near") and by whether the robot got
+anywhere ("stalled": moved under 0.3 m net, else "moving"), and reports whether the robot
+chattered (its linear velocity changed sign in more than a third of the steps) and whether the
+pedestrian nearest to it made progress (net displacement per step, m). Collisions are counted.
+Needs Debian's python3-h5py and python3-numpy (apt-get install python3-h5py).
+"""
+import argparse
+import collections
+import sys
+
+try:
+    import h5py
+    import numpy as np
+except ImportError:
+    sys.exit("failures.py: needs Debian's python3-h5py: apt-get install -y python3-h5py")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("trajectories")
+    ap.add_argument("--window", type=int, default=100, help="steps at the end of a time-out")
+    ap.add_argument("--list", action="store_true", help="one line per time-out")
+    args = ap.parse_args()
+    try:
+        f = h5py.File(args.trajectories, "r")
+    except OSError as e:
+        sys.exit(f"failures.py: {args.trajectories}: {e}")
+    episodes = f["episodes"]
+    kinds = collections.Counter()
+    total = collisions = timeouts = chatter = 0
+    ped_progress = []
+    for key in sorted(episodes, key=int):
+        g = episodes[key]
+        a = g.attrs
+        total += 1
+        collisions += int(a["collision"])
+        if not a["timeout"]:
+            continue
+        timeouts += 1
+        robot = g["robot"][:]
+        peds = g["peds_xy"][:]
+        w = min(args.window, len(robot) - 1)
+        r = robot[-w - 1:]
+        moved = float(np.linalg.norm(r[-1, :2] - r[0, :2]))
+        v = r[1:, 3]
+        flips = float(np.mean(np.sign(v[1:]) * np.sign(v[:-1]) < 0)) if len(v) > 1 else 0.0
+        chatter += flips > 1 / 3
+        near_d = float("inf")
+        near_progress = float("nan")
+        if peds.shape[1]:
+            p = peds[-w - 1:]
+            d = np.linalg.norm(p - r[:, None, :2], axis=2)
+            i = int(np.argmin(np.median(d, axis=0)))
+            near_d = float(np.median(d[:, i]))
+            near_progress = float(np.linalg.norm(p[-1, i] - p[0, i]) / w)
+        kind = "ped <= 1.3 m" if near_d <= 1.3 else "ped <= 2.5 m" if near_d <= 2.5 else "no ped near"
+        kind += ", stalled" if moved < 0.3 else ", moving"
+        kinds[kind] += 1
+        if near_d <= 1.3:
+            ped_progress.append(near_progress)
+        if args.list:
+            scene = a["scene"].decode() if isinstance(a["scene"], bytes) else a["scene"]
+            print(f"episode {key:>5} {scene:<14} {kind:<22} nearest ped {near_d:5.2f} m "
+                  f"(progress {near_progress * 1000:5.1f} mm/step), robot moved {moved:5.2f} m, "
+                  f"v sign flips {flips:4.0%}")
+    print(f"{total} episodes: {collisions} collisions, {timeouts} time-outs")
+    for kind, n in kinds.most_common():
+        print(f"  time-outs, {kind:<22} {n:5d}")
+    if timeouts:
+        print(f"  time-outs where the robot chattered (v changes sign in > 1/3 of the steps): {chatter}")
+    if ped_progress:
+        q = np.percentile(ped_progress, [25, 50, 75]) * 1000
+        print(f"  nearest pedestrian's net progress in the ped <= 1.3 m time-outs: "
+              f"quartiles {q[0]:.1f} / {q[1]:.1f} / {q[2]:.1f} mm per step (walking: 50)")
+
+
+if __name__ == "__main__":
+    main()
