@@ -93,12 +93,13 @@ std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const Worl
       if (it != Registry().end()) factory = it->second;
     }
     if (factory) return factory(spec.substr(colon + 1), config, seed);
-    if (prefix == "sac")
-      throw UsageError("local planner '" + spec + "': sac:<checkpoint> needs the learner, which "
-                       "this program did not register");
+    if (prefix == "sac" || prefix == "sac-sample")
+      throw UsageError("local planner '" + spec + "': " + prefix + ":<checkpoint> needs the "
+                       "learner, which this program did not register");
   }
   throw UsageError("local planner '" + spec +
-                   "' is not one of: random, straight, dwa, sac:<checkpoint>");
+                   "' is not one of: random, straight, dwa, sac:<checkpoint>, "
+                   "sac-sample:<checkpoint>");
 }
 
 }  // namespace socnav

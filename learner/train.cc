@@ -42,12 +42,17 @@ constexpr const char* kReplayFile = "replay.h5";
 constexpr const char* kStateFile = "state.json";
 
 // ---------------------------------------------------------------------------------------------
-// `sac:<checkpoint>` for MakeLocalPolicy: deterministic actions (tanh of the mean).
+// `sac:<checkpoint>` for MakeLocalPolicy: deterministic actions (tanh of the mean), as the
+// protocol evaluates. `sac-sample:<checkpoint>` samples the policy instead, with noise keyed by
+// the evaluation seed (reproducible for one configuration; which env draws which noise depends
+// on the batch): a diagnostic of what the mean action loses, e.g. where it stalls.
 class SacLocalPolicy : public LocalPolicy {
  public:
-  SacLocalPolicy(const std::string& path, const WorldConfig& config)
-      : name_("sac:" + path), policy_(SacPolicy::FromCheckpoint(path)) {
-    (void)config;
+  SacLocalPolicy(const std::string& path, bool sample, uint64_t seed)
+      : name_((sample ? "sac-sample:" : "sac:") + path),
+        policy_(SacPolicy::FromCheckpoint(path)),
+        sample_(sample) {
+    if (sample_) policy_->set_noise(seed, 0);
   }
   void Act(BatchEnv& env, int64_t /*step*/) override {
     if (!checked_) {
@@ -59,13 +64,14 @@ class SacLocalPolicy : public LocalPolicy {
                           " and " + std::to_string(ObsSpecOf(env).vector_size));
       checked_ = true;
     }
-    policy_->Act(CurrentObs(env), env.num_envs(), /*deterministic=*/true, env.actions());
+    policy_->Act(CurrentObs(env), env.num_envs(), /*deterministic=*/!sample_, env.actions());
   }
   std::string name() const override { return name_; }
 
  private:
   std::string name_;
   std::unique_ptr<SacPolicy> policy_;
+  bool sample_ = false;
   bool checked_ = false;
 };
 
@@ -156,12 +162,16 @@ std::string FormatDuration(double s) {
 
 // -----------------------------------------------------------------------------------------------
 void RegisterSacLocalPolicy() {
-  RegisterLocalPolicyFactory(
-      "sac", [](const std::string& arg, const WorldConfig& config, uint64_t /*seed*/)
-                 -> std::unique_ptr<LocalPolicy> {
-        if (arg.empty()) throw UsageError("local planner 'sac:': expected sac:<checkpoint>");
-        return std::make_unique<SacLocalPolicy>(arg, config);
-      });
+  for (const bool sample : {false, true}) {
+    const std::string prefix = sample ? "sac-sample" : "sac";
+    RegisterLocalPolicyFactory(
+        prefix, [prefix, sample](const std::string& arg, const WorldConfig& /*config*/,
+                                 uint64_t seed) -> std::unique_ptr<LocalPolicy> {
+          if (arg.empty())
+            throw UsageError("local planner '" + prefix + ":': expected " + prefix + ":<checkpoint>");
+          return std::make_unique<SacLocalPolicy>(arg, sample, seed);
+        });
+  }
 }
 
 TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& config_path) {

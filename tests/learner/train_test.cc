@@ -178,6 +178,30 @@ TEST_F(TrainTest, SacLocalPolicyActsFromTheBestCheckpoint) {
   EXPECT_THROW(MakeLocalPolicy("sac:/no/such.ckpt", cfg, 0), InputError);
 }
 
+// sac-sample: draws actions (not the mean), reproducibly for one seed.
+TEST_F(TrainTest, SacSamplePolicyDrawsActionsKeyedByTheSeed) {
+  RegisterSacLocalPolicy();
+  const TrainConfig cfg = SmallConfig();
+  const std::string ckpt = (*dir_ / "checkpoints" / "best.ckpt").string();
+  BatchEnv env(cfg, 8);
+  env.Reset();
+  const auto actions_of = [&](const std::string& spec, uint64_t seed) {
+    MakeLocalPolicy(spec, cfg, seed)->Act(env, 0);
+    return std::vector<float>(env.actions(), env.actions() + 16);
+  };
+  const std::vector<float> mean = actions_of("sac:" + ckpt, 1);
+  EXPECT_EQ(actions_of("sac:" + ckpt, 2), mean);  // the seed does not matter to the mean
+  const std::vector<float> a = actions_of("sac-sample:" + ckpt, 1);
+  EXPECT_NE(a, mean);
+  EXPECT_EQ(actions_of("sac-sample:" + ckpt, 1), a);
+  EXPECT_NE(actions_of("sac-sample:" + ckpt, 2), a);
+  for (float x : a) {
+    EXPECT_GE(x, -1.0f);
+    EXPECT_LE(x, 1.0f);
+  }
+  EXPECT_THROW(MakeLocalPolicy("sac-sample:", cfg, 0), UsageError);
+}
+
 TEST_F(TrainTest, RefusesAnExistingRunWithoutResume) {
   TrainOptions options;
   options.out_dir = *dir_;
