@@ -42,7 +42,8 @@ checkpoint:
   replay: false
 validation:
   interval_steps: 500000
-  episodes: 50           # per val scene: 100 episodes, SR to +-5 points
+  episodes: 250          # per val scene: 500 episodes, SR to +-2 points, ~3 s a validation
+                         # (at 100, a best-of-20 pick read 99 % where 500 fresh ones gave 94)
   peds: [3]
   modes: [coop]
   seed: 1000
