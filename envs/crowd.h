@@ -4,9 +4,9 @@
 // goal_radius_m) or after stuck_steps steps without progress: it has not got
 // stuck_steps * stuck_fraction * pref_speed * dt (0.1 m) away from where it was stuck_steps steps
 // ago. A window, not a per-step speed test: ORCA agents held by the robot or each other jitter
-// by a few millimetres a step, and one larger twitch must not restart the count. Slot 0 of every env is the robot
-// (an externally driven ORCA agent when cooperative, inactive when uncooperative); pedestrians
-// occupy slots 1..n.
+// by a few millimetres a step, and one larger twitch must not restart the count. Slot 0 of every
+// env is the robot (an externally driven ORCA agent when cooperative, inactive when
+// uncooperative); pedestrians occupy slots 1..n.
 //
 // Pedestrians plan on their own map, inflated by path_inflation_m (their ORCA radius plus a
 // margin): ORCA keeps an agent `radius` away from wall segments, so a path through a gap
@@ -56,7 +56,7 @@ struct PedPaths {
   int capacity;
   std::vector<float> wp_x, wp_y;  // [slot * kMaxWaypoints + k]
   std::vector<int16_t> wp_count, wp_next;
-  std::vector<int16_t> stuck;        // steps since the pedestrian was last at the anchor
+  std::vector<int16_t> stuck;        // steps since the anchor was set (no 0.1 m of progress since)
   std::vector<float> anchor_x, anchor_y;  // where the current no-progress window began
   // Resets (new goal) over the episode, for logs.
   std::vector<int32_t> goals_assigned;

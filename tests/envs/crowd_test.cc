@@ -26,7 +26,7 @@ struct CrowdFixture : ::testing::Test {
     *x = map.grid.CellCenterX(cell % map.grid.width());
     *y = map.grid.CellCenterY(cell / map.grid.width());
   }
-  // One uncooperative pedestrian (slot 1) in `state` / `paths` of one env with capacity 2.
+  // One uncooperative pedestrian (slot 1) in `one_state` / `one_paths`: one env, capacity 2.
   CrowdState one_state{1, 2};
   PedPaths one_paths{1, 2};
   Rng one_rng{9};
