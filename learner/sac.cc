@@ -468,14 +468,17 @@ struct SacPolicy::Impl {
     actor->eval();
   }
   void Act(const ObsView& obs, int n, bool deterministic, uint64_t stream, uint64_t call,
-           float* out) {
+           int mean_rows, float* out) {
     torch::NoGradGuard guard;
     const Tensor feat = encoder->Forward(prepare(obs, n));
     Tensor a;
     if (deterministic) {
       a = torch::tanh(actor->Heads(feat).first);
     } else {
-      a = actor->Sample(feat, Noise(config.seed, stream, call, n, kActionDim, device)).first;
+      Tensor eps = Noise(config.seed, stream, call, n, kActionDim, device);
+      // Zero noise gives tanh(mean) through the same graph.
+      if (mean_rows > 0) eps.narrow(0, n - std::min(mean_rows, n), std::min(mean_rows, n)).zero_();
+      a = actor->Sample(feat, eps).first;
     }
     WriteActions(a, out);
   }
@@ -490,8 +493,9 @@ struct SacPolicy::Impl {
 
 SacPolicy::SacPolicy(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 SacPolicy::~SacPolicy() = default;
-void SacPolicy::Act(const ObsView& obs, int n, bool deterministic, float* actions) {
-  impl_->Act(obs, n, deterministic, impl_->stream, impl_->calls++, actions);
+void SacPolicy::Act(const ObsView& obs, int n, bool deterministic, float* actions,
+                    int mean_rows) {
+  impl_->Act(obs, n, deterministic, impl_->stream, impl_->calls++, mean_rows, actions);
 }
 const SacConfig& SacPolicy::config() const { return impl_->config; }
 const ObsSpec& SacPolicy::spec() const { return impl_->spec; }

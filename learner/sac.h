@@ -68,8 +68,9 @@ class SacPolicy {
                                                    const std::string& device = "");
   ~SacPolicy();
   // Actions of n observations into actions[n, 2]: tanh(mean) when deterministic, else a sample
-  // (noise keyed by (seed, stream, call)).
-  void Act(const ObsView& obs, int n, bool deterministic, float* actions);
+  // (noise keyed by (seed, stream, call)). When sampling, the last `mean_rows` rows still take
+  // tanh(mean) (their noise is drawn and dropped, so the other rows do not depend on it).
+  void Act(const ObsView& obs, int n, bool deterministic, float* actions, int mean_rows = 0);
   const SacConfig& config() const;
   const ObsSpec& spec() const;
   // The noise stream, so that collection is reproducible and resumable.

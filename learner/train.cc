@@ -482,6 +482,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   };
 
   // Collection.
+  const int mean_rows = int(std::lround(cfg.train.mean_action_fraction * n));
   std::vector<float> actions(size_t(n) * 2);
   std::vector<uint8_t> kinds(static_cast<size_t>(n));
   std::vector<double> returns(size_t(n), 0.0);
@@ -489,7 +490,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   const int64_t learn_min =
       std::max<int64_t>(cfg.learner.batch_size,
                         std::min<int64_t>(cfg.train.warmup_steps, cfg.replay.capacity));
-  EpisodeStats interval_stats, recent;
+  EpisodeStats interval_stats, recent, interval_mean;  // interval_mean: the mean-action slots
   // The steady state for the result's rates: from the first step that allowed updates.
   auto t_learn0 = t_start;
   int64_t steps_learn0 = env_steps, updates_learn0 = updates;
@@ -540,7 +541,8 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   try {
     begin_episodes();
     while (!budget_reached() && !(options.stop && options.stop->load())) {
-      // Actions: uniform random during warm-up, else the stochastic policy (epsilon-random).
+      // Actions: uniform random during warm-up, else the stochastic policy (epsilon-random), the
+      // last mean_rows slots its mean.
       const bool warm = env_steps < cfg.train.warmup_steps;
       if (warm) {
         Rng rng(cfg.train.seed, uint64_t(env_steps), 0x3a7);
@@ -548,11 +550,11 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       } else {
         {
           std::lock_guard<std::mutex> pk(policy_mu);
-          policy->Act(CurrentObs(*env), n, false, actions.data());
+          policy->Act(CurrentObs(*env), n, false, actions.data(), mean_rows);
         }
         if (cfg.train.epsilon_random > 0) {
           Rng rng(cfg.train.seed, uint64_t(env_steps), 0xe95);
-          for (int e = 0; e < n; ++e)
+          for (int e = 0; e < n - mean_rows; ++e)
             if (rng.Uniform() < cfg.train.epsilon_random) {
               actions[2 * size_t(e)] = float(rng.Uniform(-1, 1));
               actions[2 * size_t(e) + 1] = float(rng.Uniform(-1, 1));
@@ -579,6 +581,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         if (term[e] || trunc[e]) {
           if (fin < finished.size()) {
             interval_stats.Add(finished[fin], returns[size_t(e)]);
+            if (!warm && e >= n - mean_rows) interval_mean.Add(finished[fin], returns[size_t(e)]);
             recent.Add(finished[fin], returns[size_t(e)]);
             ++fin;
           }
@@ -636,6 +639,11 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
                        ? 100.0 * double(interval_stats.psv_steps) / double(interval_stats.steps)
                        : 0.0;
         j["mean_return"] = NumOrNull(interval_stats.returns, interval_stats.episodes);
+        if (mean_rows > 0) {
+          j["mean_action_episodes"] = interval_mean.episodes;
+          j["mean_action_sr"] = interval_mean.Pct(interval_mean.success);
+          j["mean_action_to"] = interval_mean.Pct(interval_mean.timeout);
+        }
         j["critic_loss"] = NumOrNull(ls.critic, ls.n);
         j["actor_loss"] = NumOrNull(ls.actor, ls.n);
         j["alpha_loss"] = NumOrNull(ls.alpha_loss, ls.n);
@@ -662,6 +670,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
             tb.Scalar("train/" + k, env_steps, v.get<double>());
         tb.Flush();
         interval_stats = EpisodeStats();
+        interval_mean = EpisodeStats();
         t_log = now;
         steps_at_log = env_steps;
         updates_at_log = upd;

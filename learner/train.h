@@ -50,6 +50,11 @@ struct TrainLoopConfig {
   int64_t warmup_steps = 10000;   // uniform random actions, and no update before the replay
                                   // holds this many transitions
   double epsilon_random = 0.0;    // after warm-up: a uniform random action with this probability
+  // After warm-up, this fraction of the env slots (the last ones) act with the policy's mean
+  // action, as validation and `socnav eval` do, and skip epsilon_random: the replay then holds
+  // the states the deterministic policy gets into (a stall it cannot leave, a stand-off), which
+  // the sampled policy's noise would have walked out of.
+  double mean_action_fraction = 0.0;
   int64_t log_interval = 10000;   // env steps between metrics.jsonl lines
   int policy_sync_updates = 20;   // updates between weight copies into the collection policy
   int64_t budget_steps = 0;       // stop at this many env steps in total (0: no limit)
@@ -70,6 +75,7 @@ struct TrainLoopConfig {
     v.Field("updates_per_step", updates_per_step, Range{0.0, 100.0});
     v.Field("warmup_steps", warmup_steps, Range{0, 1e12});
     v.Field("epsilon_random", epsilon_random, Range{0.0, 1.0});
+    v.Field("mean_action_fraction", mean_action_fraction, Range{0.0, 1.0});
     v.Field("log_interval", log_interval, Range{1, 1e12});
     v.Field("policy_sync_updates", policy_sync_updates, Range{1, 1e9});
     v.Field("budget_steps", budget_steps, Range{0, 1e15});

@@ -210,6 +210,17 @@ void FillRandom(ReplayBuffer* replay, int transitions, uint64_t seed) {
   }
 }
 
+// A batch of `size` random map observations (from a replay of `transitions` of one env).
+ReplayBatch RandomBatch(int transitions, int size, uint64_t seed) {
+  ReplayConfig rc;
+  rc.capacity = transitions;
+  ReplayBuffer replay(rc, ObsSpec{100, kVectorObsSize}, 1);
+  FillRandom(&replay, transitions, seed);
+  ReplayBatch batch;
+  replay.Sample(size, &batch);
+  return batch;
+}
+
 SacConfig MapConfig(const std::string& encoder) {
   SacConfig c;
   c.encoder = encoder;
@@ -267,6 +278,28 @@ TEST(SacTest, SaveLoadGivesIdenticalActionsAndNextLosses) {
     EXPECT_EQ(xa, x2) << encoder;
   }
   std::filesystem::remove_all(dir);
+}
+
+// Collection with train.mean_action_fraction: the last rows act with the mean, the others
+// sample exactly as a plain sampling call with the same noise counter would.
+TEST(SacTest, MeanRowsActWithTheMeanAndLeaveTheOtherRowsAlone) {
+  ApplyTorchThreads(1);
+  const ReplayBatch batch = RandomBatch(50, 8, 5);
+  SacLearner learner(MapConfig("rays"), ObsSpec{100, kVectorObsSize});
+  auto policy = learner.MakePolicy();
+  std::vector<float> mean(16), sampled(16), mixed(16);
+  policy->Act(batch.obs(), 8, true, mean.data());
+  policy->set_noise(7, 0);
+  policy->Act(batch.obs(), 8, false, sampled.data());
+  policy->set_noise(7, 0);
+  policy->Act(batch.obs(), 8, false, mixed.data(), /*mean_rows=*/3);
+  for (int i = 0; i < 16; ++i) {
+    const int row = i / 2;
+    if (row < 5) EXPECT_EQ(mixed[size_t(i)], sampled[size_t(i)]) << i;
+    else EXPECT_EQ(mixed[size_t(i)], mean[size_t(i)]) << i;
+  }
+  EXPECT_NE(std::vector<float>(sampled.begin() + 10, sampled.end()),
+            std::vector<float>(mean.begin() + 10, mean.end()));
 }
 
 TEST(SacTest, RefusesBadCorruptAndMismatchedCheckpoints) {
@@ -344,12 +377,7 @@ TEST(SacTest, TerminalTransitionsDoNotBootstrap) {
 TEST(SacTest, EncodersRunOnMaps) {
   ApplyTorchThreads(1);
   const ObsSpec spec{100, kVectorObsSize};
-  ReplayConfig rc;
-  rc.capacity = 64;
-  ReplayBuffer replay(rc, spec, 1);
-  FillRandom(&replay, 64, 8);
-  ReplayBatch batch;
-  replay.Sample(2, &batch);
+  const ReplayBatch batch = RandomBatch(64, 2, 8);
   for (const std::string encoder : {"rays", "cnn", "paper", "vector"}) {
     SacConfig c = MapConfig(encoder);
     c.batch_size = 2;

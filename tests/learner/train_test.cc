@@ -112,6 +112,29 @@ TEST_F(TrainTest, ShortRunWritesConfigMetricsAndCheckpoints) {
   EXPECT_TRUE(val[2]["pooled"].contains("sr"));
 }
 
+// train.mean_action_fraction: half the slots act with the mean; their episodes are counted
+// apart in metrics.jsonl.
+TEST(TrainMeanActionTest, MeanSlotsAreCountedApart) {
+  const fs::path dir = socnav::testing::TempDir("train_mean");
+  TrainConfig cfg = SmallConfig();
+  cfg.train.mean_action_fraction = 0.5;
+  TrainOptions options;
+  options.out_dir = dir;
+  options.budget_steps = 800;
+  options.progress = false;
+  RunTraining(cfg, options);
+  int64_t all = 0, mean = 0;
+  for (const auto& line : ReadMetrics(dir)) {
+    ASSERT_TRUE(line.contains("mean_action_episodes"));
+    EXPECT_LE(line["mean_action_episodes"].get<int64_t>(), line["interval_episodes"].get<int64_t>());
+    all += line["interval_episodes"].get<int64_t>();
+    mean += line["mean_action_episodes"].get<int64_t>();
+  }
+  EXPECT_GT(mean, 0);
+  EXPECT_LT(mean, all);
+  fs::remove_all(dir);
+}
+
 // Reads TFRecords back, checking every length and CRC; returns the payloads.
 std::vector<std::string> ReadRecords(const std::string& data) {
   std::vector<std::string> out;
