@@ -19,6 +19,7 @@
 #include "core/files.h"
 #include "core/rng.h"
 #include "engine/eval.h"
+#include "engine/policies.h"
 #include "engine/policy_registry.h"
 #include "envs/map_loaders.h"
 #include "envs/scenes.h"
@@ -205,6 +206,8 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
   if (c.crowd.peds_min > c.crowd.peds_max)
     throw ConfigError("config: crowd.peds_min (" + std::to_string(c.crowd.peds_min) +
                       ") is above crowd.peds_max (" + std::to_string(c.crowd.peds_max) + ")");
+  if (c.train.mean_action_fraction + c.train.straight_fraction > 1.0)
+    throw ConfigError("config: train.mean_action_fraction + train.straight_fraction is above 1");
   if (c.validation.peds.empty()) throw ConfigError("config: validation.peds is empty");
   if (c.validation.modes.empty()) throw ConfigError("config: validation.modes is empty");
   return c;
@@ -482,7 +485,12 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   };
 
   // Collection.
+  // Slots [0, sampled) sample the policy, [sampled, n - mean_rows) follow `straight`, the last
+  // mean_rows act with the policy's mean.
   const int mean_rows = int(std::lround(cfg.train.mean_action_fraction * n));
+  const int straight_rows =
+      std::min(n - mean_rows, int(std::lround(cfg.train.straight_fraction * n)));
+  const int sampled = n - mean_rows - straight_rows;
   std::vector<float> actions(size_t(n) * 2);
   std::vector<uint8_t> kinds(static_cast<size_t>(n));
   std::vector<double> returns(size_t(n), 0.0);
@@ -490,7 +498,8 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   const int64_t learn_min =
       std::max<int64_t>(cfg.learner.batch_size,
                         std::min<int64_t>(cfg.train.warmup_steps, cfg.replay.capacity));
-  EpisodeStats interval_stats, recent, interval_mean;  // interval_mean: the mean-action slots
+  EpisodeStats interval_stats, recent;
+  EpisodeStats interval_mean, interval_straight;  // the mean-action and straight slots
   // The steady state for the result's rates: from the first step that allowed updates.
   auto t_learn0 = t_start;
   int64_t steps_learn0 = env_steps, updates_learn0 = updates;
@@ -541,8 +550,8 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   try {
     begin_episodes();
     while (!budget_reached() && !(options.stop && options.stop->load())) {
-      // Actions: uniform random during warm-up, else the stochastic policy (epsilon-random), the
-      // last mean_rows slots its mean.
+      // Actions: uniform random during warm-up, else the stochastic policy (epsilon-random),
+      // `straight` and the policy's mean in their slots.
       const bool warm = env_steps < cfg.train.warmup_steps;
       if (warm) {
         Rng rng(cfg.train.seed, uint64_t(env_steps), 0x3a7);
@@ -554,12 +563,15 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         }
         if (cfg.train.epsilon_random > 0) {
           Rng rng(cfg.train.seed, uint64_t(env_steps), 0xe95);
-          for (int e = 0; e < n - mean_rows; ++e)
+          for (int e = 0; e < sampled; ++e)
             if (rng.Uniform() < cfg.train.epsilon_random) {
               actions[2 * size_t(e)] = float(rng.Uniform(-1, 1));
               actions[2 * size_t(e) + 1] = float(rng.Uniform(-1, 1));
             }
         }
+        const float* vec = CurrentObs(*env).vector_obs;
+        for (int e = sampled; e < n - mean_rows; ++e)
+          StraightAction(vec + size_t(e) * kVectorObsSize, &actions[2 * size_t(e)]);
       }
       std::copy(actions.begin(), actions.end(), env->actions());
       env->Step();
@@ -582,6 +594,8 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
           if (fin < finished.size()) {
             interval_stats.Add(finished[fin], returns[size_t(e)]);
             if (!warm && e >= n - mean_rows) interval_mean.Add(finished[fin], returns[size_t(e)]);
+            if (!warm && e >= sampled && e < n - mean_rows)
+              interval_straight.Add(finished[fin], returns[size_t(e)]);
             recent.Add(finished[fin], returns[size_t(e)]);
             ++fin;
           }
@@ -639,11 +653,14 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
                        ? 100.0 * double(interval_stats.psv_steps) / double(interval_stats.steps)
                        : 0.0;
         j["mean_return"] = NumOrNull(interval_stats.returns, interval_stats.episodes);
-        if (mean_rows > 0) {
-          j["mean_action_episodes"] = interval_mean.episodes;
-          j["mean_action_sr"] = interval_mean.Pct(interval_mean.success);
-          j["mean_action_to"] = interval_mean.Pct(interval_mean.timeout);
-        }
+        auto slots = [&](const char* name, const EpisodeStats& st) {
+          j[std::string(name) + "_episodes"] = st.episodes;
+          j[std::string(name) + "_sr"] = st.Pct(st.success);
+          j[std::string(name) + "_co"] = st.Pct(st.collision);
+          j[std::string(name) + "_to"] = st.Pct(st.timeout);
+        };
+        if (mean_rows > 0) slots("mean_action", interval_mean);
+        if (straight_rows > 0) slots("straight", interval_straight);
         j["critic_loss"] = NumOrNull(ls.critic, ls.n);
         j["actor_loss"] = NumOrNull(ls.actor, ls.n);
         j["alpha_loss"] = NumOrNull(ls.alpha_loss, ls.n);
@@ -671,6 +688,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         tb.Flush();
         interval_stats = EpisodeStats();
         interval_mean = EpisodeStats();
+        interval_straight = EpisodeStats();
         t_log = now;
         steps_at_log = env_steps;
         updates_at_log = upd;

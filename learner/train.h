@@ -55,6 +55,10 @@ struct TrainLoopConfig {
   // the states the deterministic policy gets into (a stall it cannot leave, a stand-off), which
   // the sampled policy's noise would have walked out of.
   double mean_action_fraction = 0.0;
+  // After warm-up, this fraction of the env slots (those before the mean-action ones) follow
+  // the `straight` waypoint follower, skipping epsilon_random: off-policy demonstrations of
+  // driving on through a pedestrian who makes way, which the learned policy rarely tries.
+  double straight_fraction = 0.0;
   int64_t log_interval = 10000;   // env steps between metrics.jsonl lines
   int policy_sync_updates = 20;   // updates between weight copies into the collection policy
   int64_t budget_steps = 0;       // stop at this many env steps in total (0: no limit)
@@ -76,6 +80,7 @@ struct TrainLoopConfig {
     v.Field("warmup_steps", warmup_steps, Range{0, 1e12});
     v.Field("epsilon_random", epsilon_random, Range{0.0, 1.0});
     v.Field("mean_action_fraction", mean_action_fraction, Range{0.0, 1.0});
+    v.Field("straight_fraction", straight_fraction, Range{0.0, 1.0});
     v.Field("log_interval", log_interval, Range{1, 1e12});
     v.Field("policy_sync_updates", policy_sync_updates, Range{1, 1e9});
     v.Field("budget_steps", budget_steps, Range{0, 1e15});

@@ -112,27 +112,32 @@ TEST_F(TrainTest, ShortRunWritesConfigMetricsAndCheckpoints) {
   EXPECT_TRUE(val[2]["pooled"].contains("sr"));
 }
 
-// train.mean_action_fraction: half the slots act with the mean; their episodes are counted
-// apart in metrics.jsonl.
-TEST(TrainMeanActionTest, MeanSlotsAreCountedApart) {
-  const fs::path dir = socnav::testing::TempDir("train_mean");
+// train.mean_action_fraction and train.straight_fraction: of 4 slots, 2 act with the mean and
+// 1 follows `straight`; their episodes are counted apart in metrics.jsonl.
+TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
+  const fs::path dir = socnav::testing::TempDir("train_slots");
   TrainConfig cfg = SmallConfig();
   cfg.train.mean_action_fraction = 0.5;
+  cfg.train.straight_fraction = 0.25;
   TrainOptions options;
   options.out_dir = dir;
   options.budget_steps = 800;
   options.progress = false;
   RunTraining(cfg, options);
-  int64_t all = 0, mean = 0;
+  int64_t all = 0, mean = 0, straight = 0;
   for (const auto& line : ReadMetrics(dir)) {
     ASSERT_TRUE(line.contains("mean_action_episodes"));
-    EXPECT_LE(line["mean_action_episodes"].get<int64_t>(), line["interval_episodes"].get<int64_t>());
+    ASSERT_TRUE(line.contains("straight_sr"));
     all += line["interval_episodes"].get<int64_t>();
     mean += line["mean_action_episodes"].get<int64_t>();
+    straight += line["straight_episodes"].get<int64_t>();
   }
   EXPECT_GT(mean, 0);
-  EXPECT_LT(mean, all);
+  EXPECT_GT(straight, 0);
+  EXPECT_LT(mean + straight, all);
   fs::remove_all(dir);
+  cfg.train.straight_fraction = 0.75;
+  EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
 }
 
 // Reads TFRecords back, checking every length and CRC; returns the payloads.
