@@ -491,6 +491,17 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   const int straight_rows =
       std::min(n - mean_rows, int(std::lround(cfg.train.straight_fraction * n)));
   const int sampled = n - mean_rows - straight_rows;
+  // The stall detector of the mean-action slots (train.takeover_steps).
+  struct Stall {
+    double x = 0, y = 0;  // the anchor: where the robot was when the count started
+    int steps = 0;
+    bool taken = false;   // `straight` drives until the episode ends
+  };
+  std::vector<Stall> stalls(static_cast<size_t>(n));
+  auto anchor = [&](int e) {
+    stalls[size_t(e)] = {env->robot(e).x, env->robot(e).y, 0, false};
+  };
+  int64_t takeovers = 0;
   std::vector<float> actions(size_t(n) * 2);
   std::vector<uint8_t> kinds(static_cast<size_t>(n));
   std::vector<double> returns(size_t(n), 0.0);
@@ -528,6 +539,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   // New episodes in every env, their first observations into the replay.
   auto begin_episodes = [&] {
     env->Reset();
+    for (int e = 0; e < n; ++e) anchor(e);
     replanner->Update(*env);
     std::lock_guard<std::mutex> lk(replay_mu);
     replay.Start(CurrentObs(*env));
@@ -570,8 +582,9 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
             }
         }
         const float* vec = CurrentObs(*env).vector_obs;
-        for (int e = sampled; e < n - mean_rows; ++e)
-          StraightAction(vec + size_t(e) * kVectorObsSize, &actions[2 * size_t(e)]);
+        for (int e = sampled; e < n; ++e)
+          if (e < n - mean_rows || stalls[size_t(e)].taken)
+            StraightAction(vec + size_t(e) * kVectorObsSize, &actions[2 * size_t(e)]);
       }
       std::copy(actions.begin(), actions.end(), env->actions());
       env->Step();
@@ -590,6 +603,16 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       const auto& finished = env->finished();
       for (int e = 0; e < n; ++e) {
         returns[size_t(e)] += rw[e];
+        if (cfg.train.takeover_steps > 0 && e >= n - mean_rows) {
+          Stall& st = stalls[size_t(e)];
+          const RobotState& r = env->robot(e);
+          if (term[e] || trunc[e] || std::hypot(r.x - st.x, r.y - st.y) > 0.3) {
+            anchor(e);  // a new episode (its start pose) or progress
+          } else if (!warm && !st.taken && ++st.steps >= cfg.train.takeover_steps) {
+            st.taken = true;
+            ++takeovers;
+          }
+        }
         if (term[e] || trunc[e]) {
           if (fin < finished.size()) {
             interval_stats.Add(finished[fin], returns[size_t(e)]);
@@ -661,6 +684,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         };
         if (mean_rows > 0) slots("mean_action", interval_mean);
         if (straight_rows > 0) slots("straight", interval_straight);
+        if (cfg.train.takeover_steps > 0) j["takeovers"] = takeovers;
         j["critic_loss"] = NumOrNull(ls.critic, ls.n);
         j["actor_loss"] = NumOrNull(ls.actor, ls.n);
         j["alpha_loss"] = NumOrNull(ls.alpha_loss, ls.n);

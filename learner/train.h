@@ -59,6 +59,10 @@ struct TrainLoopConfig {
   // the `straight` waypoint follower, skipping epsilon_random: off-policy demonstrations of
   // driving on through a pedestrian who makes way, which the learned policy rarely tries.
   double straight_fraction = 0.0;
+  // A mean-action slot whose robot has not got 0.3 m away from where it was in this many steps
+  // is stalled: `straight` drives it for the rest of the episode, so the replay holds what
+  // driving on does from the states the deterministic policy cannot leave (0: never).
+  int takeover_steps = 0;
   int64_t log_interval = 10000;   // env steps between metrics.jsonl lines
   int policy_sync_updates = 20;   // updates between weight copies into the collection policy
   int64_t budget_steps = 0;       // stop at this many env steps in total (0: no limit)
@@ -81,6 +85,7 @@ struct TrainLoopConfig {
     v.Field("epsilon_random", epsilon_random, Range{0.0, 1.0});
     v.Field("mean_action_fraction", mean_action_fraction, Range{0.0, 1.0});
     v.Field("straight_fraction", straight_fraction, Range{0.0, 1.0});
+    v.Field("takeover_steps", takeover_steps, Range{0, 1e9});
     v.Field("log_interval", log_interval, Range{1, 1e12});
     v.Field("policy_sync_updates", policy_sync_updates, Range{1, 1e9});
     v.Field("budget_steps", budget_steps, Range{0, 1e15});

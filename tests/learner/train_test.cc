@@ -136,6 +136,18 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   EXPECT_GT(straight, 0);
   EXPECT_LT(mean + straight, all);
   fs::remove_all(dir);
+  // A robot that never moves (max speed 0) stalls in every mean-action episode after 20 steps:
+  // 2 mean slots, 60-step episodes, 150 steps each after the 200 warm-up steps.
+  cfg.train.takeover_steps = 20;
+  cfg.robot.max_speed_mps = 0.0;
+  RunTraining(cfg, options);
+  const auto lines = ReadMetrics(dir);
+  const int64_t taken = lines.back()["takeovers"].get<int64_t>();
+  EXPECT_GE(taken, 2 * 2);
+  EXPECT_LE(taken, 2 * 3);
+  fs::remove_all(dir);
+  cfg.robot.max_speed_mps = 0.5;
+  cfg.train.takeover_steps = 0;
   cfg.train.straight_fraction = 0.75;
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
 }
