@@ -477,7 +477,8 @@ struct SacPolicy::Impl {
     } else {
       Tensor eps = Noise(config.seed, stream, call, n, kActionDim, device);
       // Zero noise gives tanh(mean) through the same graph.
-      if (mean_rows > 0) eps.narrow(0, n - std::min(mean_rows, n), std::min(mean_rows, n)).zero_();
+      const int m = std::min(mean_rows, n);
+      if (m > 0) eps.narrow(0, n - m, m).zero_();
       a = actor->Sample(feat, eps).first;
     }
     WriteActions(a, out);

@@ -491,6 +491,8 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   const int straight_rows =
       std::min(n - mean_rows, int(std::lround(cfg.train.straight_fraction * n)));
   const int sampled = n - mean_rows - straight_rows;
+  auto is_mean = [&](int e) { return e >= n - mean_rows; };
+  auto is_straight = [&](int e) { return e >= sampled && !is_mean(e); };
   // The stall detector of the mean-action slots (train.takeover_steps).
   struct Stall {
     double x = 0, y = 0;  // the anchor: where the robot was when the count started
@@ -583,7 +585,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         }
         const float* vec = CurrentObs(*env).vector_obs;
         for (int e = sampled; e < n; ++e)
-          if (e < n - mean_rows || stalls[size_t(e)].taken)
+          if (is_straight(e) || stalls[size_t(e)].taken)
             StraightAction(vec + size_t(e) * kVectorObsSize, &actions[2 * size_t(e)]);
       }
       std::copy(actions.begin(), actions.end(), env->actions());
@@ -603,7 +605,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       const auto& finished = env->finished();
       for (int e = 0; e < n; ++e) {
         returns[size_t(e)] += rw[e];
-        if (cfg.train.takeover_steps > 0 && e >= n - mean_rows) {
+        if (cfg.train.takeover_steps > 0 && is_mean(e)) {
           Stall& st = stalls[size_t(e)];
           const RobotState& r = env->robot(e);
           if (term[e] || trunc[e] || std::hypot(r.x - st.x, r.y - st.y) > 0.3) {
@@ -616,9 +618,8 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         if (term[e] || trunc[e]) {
           if (fin < finished.size()) {
             interval_stats.Add(finished[fin], returns[size_t(e)]);
-            if (!warm && e >= n - mean_rows) interval_mean.Add(finished[fin], returns[size_t(e)]);
-            if (!warm && e >= sampled && e < n - mean_rows)
-              interval_straight.Add(finished[fin], returns[size_t(e)]);
+            if (!warm && is_mean(e)) interval_mean.Add(finished[fin], returns[size_t(e)]);
+            if (!warm && is_straight(e)) interval_straight.Add(finished[fin], returns[size_t(e)]);
             recent.Add(finished[fin], returns[size_t(e)]);
             ++fin;
           }
