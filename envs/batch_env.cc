@@ -307,6 +307,7 @@ void BatchEnv::StepEnv(int env, int thread) {
   // Observation (also gives the nearest visible pedestrian for the avoidance term).
   Observe(env);
   in.nearest_visible_ped_m = s.nearest_visible_m;
+  in.nearest_ped_m = min_ped;
   const RewardTerms reward = ComputeReward(config_.reward, config_.robot, ep.collision_radius_m, in);
   rewards_[env] = float(reward.total);
 

@@ -28,8 +28,9 @@ RewardTerms ComputeReward(const RewardConfig& c, const RobotConfig& robot,
         t.orientation = -c.orientation * std::abs(in.waypoint_bearing_now) / M_PI;
       }
       const double r = c.ped_avoidance_radius_m;
-      if (in.nearest_visible_ped_m <= r && r > ped_collision_radius_m)
-        t.ped_avoidance = -c.ped_avoidance * (r - in.nearest_visible_ped_m) / (r - ped_collision_radius_m);
+      const double d = c.ped_avoidance_from == "all" ? in.nearest_ped_m : in.nearest_visible_ped_m;
+      if (d <= r && r > ped_collision_radius_m)
+        t.ped_avoidance = -c.ped_avoidance * (r - d) / (r - ped_collision_radius_m);
     }
     t.timestep = c.timestep;
   }

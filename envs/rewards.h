@@ -26,6 +26,11 @@ struct RewardConfig {
   double orientation = 0.3;
   double ped_avoidance = 1.0;         // * -(r - d) / (r - ped_collision_radius) when d <= r
   double ped_avoidance_radius_m = 1.0;
+  // Whose distance the avoidance term measures: "visible", the nearest pedestrian the robot
+  // sees (the paper's code and the protocol), or "all", the nearest one whether seen or not
+  // (the paper's text says only "too close to pedestrians"). With "visible" a robot can shed
+  // the penalty by turning a pedestrian out of its 90-degree field of view.
+  std::string ped_avoidance_from = "visible";
   double timestep = -0.001;
   template <class V> void Visit(V& v) {
     v.Field("preset", preset, OneOf{{"rrl", "rl_baseline"}});
@@ -40,6 +45,7 @@ struct RewardConfig {
     v.Field("orientation", orientation);
     v.Field("ped_avoidance", ped_avoidance);
     v.Field("ped_avoidance_radius_m", ped_avoidance_radius_m, Range{0.0, 10.0});
+    v.Field("ped_avoidance_from", ped_avoidance_from, OneOf{{"visible", "all"}});
     v.Field("timestep", timestep);
   }
 };
@@ -54,7 +60,9 @@ struct RewardInputs {
   // measured to the waypoint that is next after this step's bookkeeping.
   double waypoint_dist_prev_m = 0, waypoint_dist_now_m = 0;
   double waypoint_bearing_prev = 0, waypoint_bearing_now = 0;
+  // Centre distances of the nearest visible pedestrian and of the nearest one at all.
   double nearest_visible_ped_m = std::numeric_limits<double>::infinity();
+  double nearest_ped_m = std::numeric_limits<double>::infinity();
 };
 
 struct RewardTerms {

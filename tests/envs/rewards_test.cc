@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 namespace socnav {
 namespace {
@@ -67,6 +68,20 @@ TEST(Rewards, PedestrianAvoidanceRamp) {
   EXPECT_NEAR(Reward(in).ped_avoidance, -1.0, 1e-12);
   in.nearest_visible_ped_m = 1.2;
   EXPECT_EQ(Reward(in).ped_avoidance, 0.0);
+}
+
+TEST(Rewards, AvoidanceCountsUnseenPedestriansOnlyWhenAskedTo) {
+  RewardInputs in;
+  in.nearest_visible_ped_m = std::numeric_limits<double>::infinity();  // turned out of view
+  in.nearest_ped_m = 0.65;
+  EXPECT_EQ(Reward(in).ped_avoidance, 0.0);
+  RewardConfig all;
+  all.ped_avoidance_from = "all";
+  EXPECT_NEAR(Reward(in, all).ped_avoidance, -0.5, 1e-12);
+  // A nearer unseen pedestrian wins over a farther visible one.
+  in.nearest_visible_ped_m = 0.9;
+  EXPECT_NEAR(Reward(in).ped_avoidance, -0.1 / 0.7, 1e-12);
+  EXPECT_NEAR(Reward(in, all).ped_avoidance, -0.5, 1e-12);
 }
 
 TEST(Rewards, WaypointReachedBonus) {
