@@ -7,7 +7,9 @@ For each time-out it looks at the last --window steps and sorts it by the neares
 (median distance: "ped <= 1.3 m", "ped <= 2.5 m", "no ped near") and by whether the robot got
 anywhere ("stalled": moved under 0.3 m net, else "moving"), and reports whether the robot
 chattered (its linear velocity changed sign in more than a third of the steps) and whether the
-pedestrian nearest to it made progress (net displacement per step, m). Collisions are counted.
+pedestrian nearest to it made progress (net displacement per step, m) and how often it was
+inside the robot's field of view (by angle only, occlusion ignored; --fov-deg, default the
+protocol's 90). Collisions are counted.
 Needs Debian's python3-h5py and python3-numpy (apt-get install python3-h5py).
 """
 import argparse
@@ -26,6 +28,7 @@ def main():
     ap.add_argument("trajectories")
     ap.add_argument("--window", type=int, default=100, help="steps at the end of a time-out")
     ap.add_argument("--list", action="store_true", help="one line per time-out")
+    ap.add_argument("--fov-deg", type=float, default=90.0, help="the robot's field of view")
     args = ap.parse_args()
     try:
         f = h5py.File(args.trajectories, "r")
@@ -35,6 +38,7 @@ def main():
     kinds = collections.Counter()
     total = collisions = timeouts = chatter = 0
     ped_progress = []
+    ped_in_view = []
     for key in sorted(episodes, key=int):
         g = episodes[key]
         a = g.attrs
@@ -53,22 +57,28 @@ def main():
         chatter += flips > 1 / 3
         near_d = float("inf")
         near_progress = float("nan")
+        in_view = float("nan")
         if peds.shape[1]:
             p = peds[-w - 1:]
             d = np.linalg.norm(p - r[:, None, :2], axis=2)
             i = int(np.argmin(np.median(d, axis=0)))
             near_d = float(np.median(d[:, i]))
             near_progress = float(np.linalg.norm(p[-1, i] - p[0, i]) / w)
+            rel = p[:, i] - r[:, :2]
+            off = np.arctan2(rel[:, 1], rel[:, 0]) - r[:, 2]
+            off = (off + np.pi) % (2 * np.pi) - np.pi
+            in_view = float(np.mean(np.abs(off) <= np.radians(args.fov_deg) / 2))
         kind = "ped <= 1.3 m" if near_d <= 1.3 else "ped <= 2.5 m" if near_d <= 2.5 else "no ped near"
         kind += ", stalled" if moved < 0.3 else ", moving"
         kinds[kind] += 1
         if near_d <= 1.3:
             ped_progress.append(near_progress)
+            ped_in_view.append(in_view)
         if args.list:
             scene = a["scene"].decode() if isinstance(a["scene"], bytes) else a["scene"]
             print(f"episode {key:>5} {scene:<14} {kind:<22} nearest ped {near_d:5.2f} m "
                   f"(progress {near_progress * 1000:5.1f} mm/step), robot moved {moved:5.2f} m, "
-                  f"v sign flips {flips:4.0%}")
+                  f"v sign flips {flips:4.0%}, ped in view {in_view:4.0%}")
     print(f"{total} episodes: {collisions} collisions, {timeouts} time-outs")
     for kind, n in kinds.most_common():
         print(f"  time-outs, {kind:<22} {n:5d}")
@@ -78,6 +88,9 @@ def main():
         q = np.percentile(ped_progress, [25, 50, 75]) * 1000
         print(f"  nearest pedestrian's net progress in the ped <= 1.3 m time-outs: "
               f"quartiles {q[0]:.1f} / {q[1]:.1f} / {q[2]:.1f} mm per step (walking: 50)")
+        q = np.percentile(ped_in_view, [25, 50, 75]) * 100
+        print(f"  share of the window that pedestrian was within the field of view's angle: "
+              f"quartiles {q[0]:.0f} / {q[1]:.0f} / {q[2]:.0f} %")
 
 
 if __name__ == "__main__":
