@@ -108,6 +108,27 @@ TEST(BatchEnv, AutoResetKeepsFinalObservationAndOneOutcome) {
   EXPECT_GT(ended, 3);
 }
 
+// reward.ped_avoidance_from changes the reward only: the same episodes, never less penalty
+// with "all" (the nearest of all pedestrians is at most as far as the nearest visible one),
+// and more somewhere (a pedestrian within 1 m but out of view).
+TEST(BatchEnv, AvoidanceFromAllPedestriansChangesOnlyTheReward) {
+  WorldConfig visible = SmallConfig(11);
+  visible.crowd.peds_min = visible.crowd.peds_max = 5;
+  WorldConfig all = visible;
+  all.reward.ped_avoidance_from = "all";
+  const std::vector<Trace> a = RunBatch(visible, 8, 300, 8), b = RunBatch(all, 8, 300, 8);
+  int more_penalty = 0;
+  for (int e = 0; e < 8; ++e) {
+    EXPECT_EQ(a[e].obs, b[e].obs);
+    EXPECT_EQ(a[e].flags, b[e].flags);
+    for (size_t t = 0; t < a[e].rewards.size(); ++t) {
+      EXPECT_LE(b[e].rewards[t], a[e].rewards[t] + 1e-5f) << e << " " << t;
+      more_penalty += b[e].rewards[t] < a[e].rewards[t] - 1e-4f;
+    }
+  }
+  EXPECT_GT(more_penalty, 0);
+}
+
 TEST(BatchEnv, TimeLimitTruncatesAndTerminalTerminates) {
   WorldConfig c = SmallConfig();
   c.crowd.peds_min = c.crowd.peds_max = 0;
