@@ -102,7 +102,9 @@ TEST(BatchEnv, AutoResetKeepsFinalObservationAndOneOutcome) {
       EXPECT_LE(r.steps, c.episode.max_steps);
       EXPECT_GE(r.num_peds, 3);
       EXPECT_LE(r.num_peds, 5);
-      if (r.timeout) EXPECT_EQ(r.steps, c.episode.max_steps);
+      if (r.timeout) {
+        EXPECT_EQ(r.steps, c.episode.max_steps);
+      }
     }
   }
   EXPECT_GT(ended, 3);
