@@ -3,6 +3,7 @@
 add_library(socnav_engine
   render.cc
   policies.cc
+  takeover.cc
   records.cc
   replanner.cc
   dwa.cc

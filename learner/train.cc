@@ -21,6 +21,7 @@
 #include "engine/eval.h"
 #include "engine/policies.h"
 #include "engine/policy_registry.h"
+#include "engine/takeover.h"
 #include "envs/map_loaders.h"
 #include "envs/scenes.h"
 #include "learner/replay.h"
@@ -208,6 +209,7 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
                       ") is above crowd.peds_max (" + std::to_string(c.crowd.peds_max) + ")");
   if (c.train.mean_action_fraction + c.train.straight_fraction > 1.0)
     throw ConfigError("config: train.mean_action_fraction + train.straight_fraction is above 1");
+  ParseTakeoverMode(c.train.takeover, "train.takeover");
   if (c.validation.peds.empty()) throw ConfigError("config: validation.peds is empty");
   if (c.validation.modes.empty()) throw ConfigError("config: validation.modes is empty");
   return c;
@@ -493,17 +495,15 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   const int sampled = n - mean_rows - straight_rows;
   auto is_mean = [&](int e) { return e >= n - mean_rows; };
   auto is_straight = [&](int e) { return e >= sampled && !is_mean(e); };
-  // The stall detector of the mean-action slots (train.takeover_steps).
-  struct Stall {
-    double x = 0, y = 0;  // the anchor: where the robot was when the count started
-    int steps = 0;
-    bool taken = false;   // `straight` drives until the episode ends
-  };
-  std::vector<Stall> stalls(static_cast<size_t>(n));
-  auto anchor = [&](int e) {
-    stalls[size_t(e)] = {env->robot(e).x, env->robot(e).y, 0, false};
-  };
-  int64_t takeovers = 0;
+  // The teacher of stalled mean-action slots (train.takeover_steps).
+  TakeoverConfig tc;
+  tc.stall_steps = cfg.train.takeover_steps;
+  tc.mode = ParseTakeoverMode(cfg.train.takeover, "train.takeover");
+  tc.yield_radius_m = cfg.train.yield_radius_m;
+  tc.yield_back_m = cfg.train.yield_back_m;
+  tc.yield_clear_m = cfg.train.yield_clear_m;
+  tc.yield_max_steps = cfg.train.yield_max_steps;
+  Takeover takeover(tc, n);
   std::vector<float> actions(size_t(n) * 2);
   std::vector<uint8_t> kinds(static_cast<size_t>(n));
   std::vector<double> returns(size_t(n), 0.0);
@@ -541,7 +541,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   // New episodes in every env, their first observations into the replay.
   auto begin_episodes = [&] {
     env->Reset();
-    for (int e = 0; e < n; ++e) anchor(e);
+    for (int e = 0; e < n; ++e) takeover.Reset(e, env->robot(e));
     replanner->Update(*env);
     std::lock_guard<std::mutex> lk(replay_mu);
     replay.Start(CurrentObs(*env));
@@ -585,8 +585,11 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         }
         const float* vec = CurrentObs(*env).vector_obs;
         for (int e = sampled; e < n; ++e)
-          if (is_straight(e) || stalls[size_t(e)].taken)
+          if (is_straight(e))
             StraightAction(vec + size_t(e) * kVectorObsSize, &actions[2 * size_t(e)]);
+          else
+            takeover.Act(e, env->robot(e), vec + size_t(e) * kVectorObsSize,
+                         &actions[2 * size_t(e)]);
       }
       std::copy(actions.begin(), actions.end(), env->actions());
       env->Step();
@@ -605,16 +608,9 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       const auto& finished = env->finished();
       for (int e = 0; e < n; ++e) {
         returns[size_t(e)] += rw[e];
-        if (cfg.train.takeover_steps > 0 && is_mean(e)) {
-          Stall& st = stalls[size_t(e)];
-          const RobotState& r = env->robot(e);
-          if (term[e] || trunc[e] || std::hypot(r.x - st.x, r.y - st.y) > 0.3) {
-            anchor(e);  // a new episode (its start pose) or progress
-          } else if (!warm && !st.taken && ++st.steps >= cfg.train.takeover_steps) {
-            st.taken = true;
-            ++takeovers;
-          }
-        }
+        if (is_mean(e) && tc.stall_steps > 0)
+          takeover.Observe(e, env->robot(e), NearestPedestrian(*env, e), term[e] || trunc[e],
+                           !warm);
         if (term[e] || trunc[e]) {
           if (fin < finished.size()) {
             interval_stats.Add(finished[fin], returns[size_t(e)]);
@@ -685,7 +681,10 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         };
         if (mean_rows > 0) slots("mean_action", interval_mean);
         if (straight_rows > 0) slots("straight", interval_straight);
-        if (cfg.train.takeover_steps > 0) j["takeovers"] = takeovers;
+        if (cfg.train.takeover_steps > 0) {
+          j["takeovers"] = takeover.takeovers();
+          if (tc.mode == TakeoverMode::kYield) j["yields"] = takeover.yields();
+        }
         j["critic_loss"] = NumOrNull(ls.critic, ls.n);
         j["actor_loss"] = NumOrNull(ls.actor, ls.n);
         j["alpha_loss"] = NumOrNull(ls.alpha_loss, ls.n);

@@ -63,6 +63,15 @@ struct TrainLoopConfig {
   // is stalled: `straight` drives it for the rest of the episode, so the replay holds what
   // driving on does from the states the deterministic policy cannot leave (0: never).
   int takeover_steps = 0;
+  // Who drives a stalled slot (engine/takeover.h): `straight` pushes on to the end of the
+  // episode; `yield`, when the nearest pedestrian is within yield_radius_m, backs the robot
+  // yield_back_m along its own path, waits there until that pedestrian is yield_clear_m away
+  // (at most yield_max_steps in all) and hands back to the policy.
+  std::string takeover = "straight";
+  double yield_radius_m = 1.3;
+  double yield_back_m = 1.5;
+  double yield_clear_m = 2.0;
+  int yield_max_steps = 80;
   int64_t log_interval = 10000;   // env steps between metrics.jsonl lines
   int policy_sync_updates = 20;   // updates between weight copies into the collection policy
   int64_t budget_steps = 0;       // stop at this many env steps in total (0: no limit)
@@ -86,6 +95,11 @@ struct TrainLoopConfig {
     v.Field("mean_action_fraction", mean_action_fraction, Range{0.0, 1.0});
     v.Field("straight_fraction", straight_fraction, Range{0.0, 1.0});
     v.Field("takeover_steps", takeover_steps, Range{0, 1e9});
+    v.Field("takeover", takeover);
+    v.Field("yield_radius_m", yield_radius_m, Range{0.0, 100.0});
+    v.Field("yield_back_m", yield_back_m, Range{0.0, 100.0});
+    v.Field("yield_clear_m", yield_clear_m, Range{0.0, 100.0});
+    v.Field("yield_max_steps", yield_max_steps, Range{1, 1e9});
     v.Field("log_interval", log_interval, Range{1, 1e12});
     v.Field("policy_sync_updates", policy_sync_updates, Range{1, 1e9});
     v.Field("budget_steps", budget_steps, Range{0, 1e15});

@@ -145,7 +145,23 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   const int64_t taken = lines.back()["takeovers"].get<int64_t>();
   EXPECT_GE(taken, 2 * 2);
   EXPECT_LE(taken, 2 * 3);
+  EXPECT_FALSE(lines.back().contains("yields"));
   fs::remove_all(dir);
+  // The yielding teacher with every pedestrian counted near: every stall yields, none goes to
+  // `straight`; the still robot cannot back off, so each yield ends at its 20-step limit and the
+  // slot stalls again 20 steps later.
+  cfg.train.takeover = "yield";
+  cfg.train.yield_radius_m = 100.0;
+  cfg.train.yield_max_steps = 20;
+  cfg.crowd.peds_min = 1;
+  RunTraining(cfg, options);
+  const auto yl = ReadMetrics(dir);
+  EXPECT_EQ(yl.back()["takeovers"].get<int64_t>(), 0);
+  EXPECT_GE(yl.back()["yields"].get<int64_t>(), 2 * 2 * 2);
+  fs::remove_all(dir);
+  cfg.train.takeover = "push";
+  EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
+  cfg.train.takeover = "straight";
   cfg.robot.max_speed_mps = 0.5;
   cfg.train.takeover_steps = 0;
   cfg.train.straight_fraction = 0.75;

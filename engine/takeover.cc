@@ -1,0 +1,146 @@
+#include "engine/takeover.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "engine/policies.h"
+#include "envs/robot.h"
+
+namespace socnav {
+namespace {
+
+constexpr double kStallRadius = 0.3;  // m the robot must get from its anchor to count as moving
+constexpr double kArrived = 0.15;     // m from the yield's target: there
+
+}  // namespace
+
+TakeoverMode ParseTakeoverMode(const std::string& name, const std::string& key) {
+  if (name == "straight") return TakeoverMode::kStraight;
+  if (name == "yield") return TakeoverMode::kYield;
+  throw ConfigError("config: " + key + " is '" + name + "', not one of: straight, yield");
+}
+
+void DriveToPoint(const RobotState& robot, double tx, double ty, float* action) {
+  const double bearing = WrapAngle(std::atan2(ty - robot.y, tx - robot.x) - robot.yaw);
+  const bool back = std::abs(bearing) > M_PI / 2;
+  // The bearing from whichever end leads; turning by it turns that end toward the point.
+  const double b = back ? WrapAngle(bearing - M_PI) : bearing;
+  action[1] = float(std::clamp(2.0 * b, -1.0, 1.0));
+  const double speed = std::max(0.0, std::cos(b));
+  action[0] = float(back ? -speed : speed);
+}
+
+double NearestPedestrian(const BatchEnv& env, int e) {
+  const CrowdState& c = env.crowd();
+  const RobotState& r = env.robot(e);
+  double d = 1e9;
+  for (int i = 1; i < c.capacity(); ++i) {  // slot 0 is the robot's (cooperative mode)
+    const int k = c.Slot(e, i);
+    if (c.active[k]) d = std::min(d, std::hypot(r.x - c.px[k], r.y - c.py[k]));
+  }
+  return d;
+}
+
+Takeover::Takeover(const TakeoverConfig& config, int num_envs)
+    : config_(config), slots_(static_cast<size_t>(num_envs)) {}
+
+void Takeover::Anchor(const RobotState& r, Slot& s) {
+  s.ax = r.x;
+  s.ay = r.y;
+  s.steps = 0;
+}
+
+void Takeover::Reset(int e, const RobotState& r) {
+  Slot& s = slots_[size_t(e)];
+  Anchor(r, s);
+  s.phase = Phase::kPolicy;
+  s.yield_steps = 0;
+  s.trail_x[0] = r.x;
+  s.trail_y[0] = r.y;
+  s.trail_len = 1;
+}
+
+void Takeover::StartYield(const RobotState& r, Slot& s) {
+  // Walk back along the trail from the robot until yield_back_m of path lies behind; the points
+  // after the target are dropped, as the robot is about to drive back over them.
+  double walked = 0, px = r.x, py = r.y;
+  int k = s.trail_len - 1;
+  for (; k > 0; --k) {
+    walked += std::hypot(px - s.trail_x[k], py - s.trail_y[k]);
+    if (walked >= config_.yield_back_m) break;
+    px = s.trail_x[k];
+    py = s.trail_y[k];
+  }
+  s.tx = s.trail_x[k];
+  s.ty = s.trail_y[k];
+  s.trail_len = k + 1;
+  s.phase = Phase::kBack;
+  s.yield_steps = 0;
+  ++yields_;
+}
+
+void Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool ended,
+                       bool eligible) {
+  if (config_.stall_steps <= 0) return;
+  Slot& s = slots_[size_t(e)];
+  if (ended) {
+    Reset(e, r);
+    return;
+  }
+  if (s.phase == Phase::kBack || s.phase == Phase::kWait) {
+    ++s.yield_steps;
+    if (s.phase == Phase::kBack && std::hypot(r.x - s.tx, r.y - s.ty) < kArrived)
+      s.phase = Phase::kWait;
+    const bool clear = s.phase == Phase::kWait && nearest_ped_m >= config_.yield_clear_m;
+    if (clear || s.yield_steps >= config_.yield_max_steps) {
+      s.phase = Phase::kPolicy;
+      Anchor(r, s);
+    }
+    return;
+  }
+  if (s.phase == Phase::kStraight) return;
+  // The path the robot drove, for a later yield.
+  const int last = s.trail_len - 1;
+  if (std::hypot(r.x - s.trail_x[last], r.y - s.trail_y[last]) >= kTrailStep) {
+    if (s.trail_len == kTrail) {
+      std::copy(s.trail_x + 1, s.trail_x + kTrail, s.trail_x);
+      std::copy(s.trail_y + 1, s.trail_y + kTrail, s.trail_y);
+      --s.trail_len;
+    }
+    s.trail_x[s.trail_len] = r.x;
+    s.trail_y[s.trail_len] = r.y;
+    ++s.trail_len;
+  }
+  if (std::hypot(r.x - s.ax, r.y - s.ay) > kStallRadius) {
+    Anchor(r, s);
+  } else if (eligible && ++s.steps >= config_.stall_steps) {
+    if (config_.mode == TakeoverMode::kYield && nearest_ped_m <= config_.yield_radius_m) {
+      StartYield(r, s);
+    } else {
+      s.phase = Phase::kStraight;
+      ++takeovers_;
+    }
+  }
+}
+
+bool Takeover::Act(int e, const RobotState& robot, const float* vector_obs,
+                   float* action) const {
+  const Slot& s = slots_[size_t(e)];
+  switch (s.phase) {
+    case Phase::kPolicy:
+      return false;
+    case Phase::kStraight:
+      StraightAction(vector_obs, action);
+      return true;
+    case Phase::kBack:
+      DriveToPoint(robot, s.tx, s.ty, action);
+      return true;
+    case Phase::kWait:
+      action[0] = action[1] = 0.0f;
+      return true;
+  }
+  return false;
+}
+
+}  // namespace socnav

@@ -1,0 +1,78 @@
+#pragma once
+// The takeover of `socnav train` (train.takeover_steps): a scripted teacher that drives an env
+// slot whose robot has stalled, so the replay holds what getting out of the stall does from the
+// states the deterministic policy cannot leave.
+//   straight  `straight` drives the slot to the end of its episode (it pushes on)
+//   yield     with a pedestrian near, the robot backs out along its own path, waits until the
+//             pedestrian has gone by, then hands back to the policy; a stall with no pedestrian
+//             near is handed to `straight` as above
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "envs/batch_env.h"
+
+namespace socnav {
+
+enum class TakeoverMode { kStraight, kYield };
+
+// "straight" or "yield"; ConfigError naming `key` otherwise.
+TakeoverMode ParseTakeoverMode(const std::string& name, const std::string& key);
+
+struct TakeoverConfig {
+  int stall_steps = 0;            // not 0.3 m from where it was in this many steps (0: off)
+  TakeoverMode mode = TakeoverMode::kStraight;
+  double yield_radius_m = 1.3;    // a stall with the nearest pedestrian this close yields
+  double yield_back_m = 1.5;      // how far back along its own path the robot goes
+  double yield_clear_m = 2.0;     // then it waits until the nearest pedestrian is this far
+  int yield_max_steps = 80;       // or until the yield has lasted this long
+};
+
+// One vector of both actions for a unicycle heading for (tx, ty): forwards when the point is
+// ahead, backwards when it is behind, turning so that the end in front (or behind) faces it and
+// slowing while it turns.
+void DriveToPoint(const RobotState& robot, double tx, double ty, float* action);
+
+// Distance from env slot e's robot to its nearest active pedestrian (1e9 when none).
+double NearestPedestrian(const BatchEnv& env, int e);
+
+class Takeover {
+ public:
+  Takeover(const TakeoverConfig& config, int num_envs);
+
+  // Slot e has started an episode with its robot at `robot`: forget its stall and path.
+  void Reset(int e, const RobotState& robot);
+  // After a step of slot e: `ended` (its episode ended; `robot` is the new start pose) or
+  // progress re-anchors; a stall of an `eligible` slot hands it to the teacher.
+  // `nearest_ped_m`: NearestPedestrian after the step.
+  void Observe(int e, const RobotState& robot, double nearest_ped_m, bool ended, bool eligible);
+  // If the teacher drives slot e, writes its two actions and returns true. `vector_obs`: the
+  // slot's observation (kVectorObsSize floats), for `straight`.
+  bool Act(int e, const RobotState& robot, const float* vector_obs, float* action) const;
+  bool driving(int e) const { return slots_[size_t(e)].phase != Phase::kPolicy; }
+
+  int64_t takeovers() const { return takeovers_; }  // stalls handed to `straight`
+  int64_t yields() const { return yields_; }        // stalls that yielded
+
+ private:
+  enum class Phase : uint8_t { kPolicy, kStraight, kBack, kWait };
+  static constexpr int kTrail = 24;          // path points kept per slot
+  static constexpr double kTrailStep = 0.25;  // m between them
+  struct Slot {
+    double ax = 0, ay = 0;  // the stall anchor
+    int steps = 0;          // steps within 0.3 m of the anchor
+    Phase phase = Phase::kPolicy;
+    int yield_steps = 0;
+    double tx = 0, ty = 0;  // where the yield backs to
+    double trail_x[kTrail] = {}, trail_y[kTrail] = {};
+    int trail_len = 0;      // points in use; the newest at trail_len - 1
+  };
+  void Anchor(const RobotState& r, Slot& s);
+  void StartYield(const RobotState& r, Slot& s);
+
+  TakeoverConfig config_;
+  std::vector<Slot> slots_;
+  int64_t takeovers_ = 0, yields_ = 0;
+};
+
+}  // namespace socnav

@@ -1,0 +1,173 @@
+#include "engine/takeover.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/error.h"
+#include "engine/policies.h"
+#include "envs/robot.h"
+
+namespace socnav {
+namespace {
+
+// The protocol's unicycle: v = 0.5 a0 m/s, omega = pi/2 a1 rad/s, dt 0.1 s.
+void Move(RobotState& r, const float* a) {
+  r.yaw = WrapAngle(r.yaw + M_PI / 2 * a[1] * 0.1);
+  r.x += 0.5 * a[0] * 0.1 * std::cos(r.yaw);
+  r.y += 0.5 * a[0] * 0.1 * std::sin(r.yaw);
+}
+
+TEST(DriveToPointTest, ReachesPointsAheadForwardsAndBehindBackwards) {
+  for (double tx : {-2.0, -0.5, 0.5, 2.0})
+    for (double ty : {-1.5, 0.0, 1.0}) {
+      RobotState r;  // at the origin facing +x
+      float a[2];
+      DriveToPoint(r, tx, ty, a);
+      // The first action leads with the end that faces the point.
+      if (tx > 0) {
+        EXPECT_GE(a[0], 0.0f) << tx << "," << ty;
+      } else {
+        EXPECT_LE(a[0], 0.0f) << tx << "," << ty;
+      }
+      int steps = 0;
+      while (std::hypot(r.x - tx, r.y - ty) > 0.1 && steps < 300) {
+        DriveToPoint(r, tx, ty, a);
+        Move(r, a);
+        ++steps;
+      }
+      EXPECT_LT(steps, 300) << "did not reach " << tx << "," << ty;
+    }
+}
+
+TEST(TakeoverTest, ParsesModesAndRefusesOthers) {
+  EXPECT_EQ(ParseTakeoverMode("straight", "k"), TakeoverMode::kStraight);
+  EXPECT_EQ(ParseTakeoverMode("yield", "k"), TakeoverMode::kYield);
+  EXPECT_THROW(ParseTakeoverMode("push", "train.takeover"), ConfigError);
+}
+
+TakeoverConfig YieldConfig() {
+  TakeoverConfig c;
+  c.stall_steps = 20;
+  c.mode = TakeoverMode::kYield;
+  return c;
+}
+
+// Moves slot 0 along +x for `metres` (the policy's doing) in 0.31 m hops, each one progress
+// for the detector and a point of the trail; the pedestrian far.
+void DriveForward(Takeover& t, RobotState& r, double metres) {
+  for (int i = 0; i < int(std::lround(metres / 0.31)); ++i) {
+    r.x += 0.31;
+    t.Observe(0, r, 10.0, false, true);
+    ASSERT_FALSE(t.driving(0));
+  }
+}
+
+// Stands still until the detector fires.
+void Stall(Takeover& t, const RobotState& r, double ped_m, int steps) {
+  for (int i = 0; i < steps; ++i) t.Observe(0, r, ped_m, false, true);
+}
+
+TEST(TakeoverTest, YieldBacksAlongThePathWaitsThenHandsBack) {
+  const TakeoverConfig c = YieldConfig();
+  Takeover t(c, 1);
+  RobotState r;
+  t.Reset(0, r);
+  DriveForward(t, r, 3.0);
+  const double stall_x = r.x;
+  Stall(t, r, 1.0, c.stall_steps - 1);
+  EXPECT_FALSE(t.driving(0));
+  Stall(t, r, 1.0, 1);
+  ASSERT_TRUE(t.driving(0));
+  EXPECT_EQ(t.yields(), 1);
+  EXPECT_EQ(t.takeovers(), 0);
+  // It backs out (facing the way it came) to 1.5 m behind, then waits while the pedestrian is
+  // within 2 m, and hands back once it is not.
+  float a[2];
+  int steps = 0;
+  for (; steps < 60; ++steps) {
+    ASSERT_TRUE(t.Act(0, r, nullptr, a));
+    if (a[0] == 0.0f && a[1] == 0.0f) break;  // waiting
+    EXPECT_LE(a[0], 0.0f);
+    Move(r, a);
+    t.Observe(0, r, 1.0, false, true);
+  }
+  EXPECT_NEAR(stall_x - r.x, c.yield_back_m, 0.2);
+  EXPECT_NEAR(r.y, 0.0, 1e-6);
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE(t.Act(0, r, nullptr, a));
+    EXPECT_EQ(a[0], 0.0f);
+    t.Observe(0, r, 1.5, false, true);
+  }
+  t.Observe(0, r, 2.5, false, true);
+  EXPECT_FALSE(t.driving(0));
+  EXPECT_FALSE(t.Act(0, r, nullptr, a));
+  // Back under the policy, a second stall yields again from where it now is.
+  Stall(t, r, 1.0, c.stall_steps);
+  EXPECT_TRUE(t.driving(0));
+  EXPECT_EQ(t.yields(), 2);
+}
+
+TEST(TakeoverTest, YieldHandsBackAfterItsStepLimit) {
+  TakeoverConfig c = YieldConfig();
+  c.yield_max_steps = 30;
+  Takeover t(c, 1);
+  RobotState r;
+  t.Reset(0, r);
+  DriveForward(t, r, 1.0);
+  Stall(t, r, 0.8, c.stall_steps);
+  ASSERT_TRUE(t.driving(0));
+  // The pedestrian never leaves and the robot is held (a wall behind it): 30 steps, then back.
+  for (int i = 0; i < c.yield_max_steps - 1; ++i) t.Observe(0, r, 0.8, false, true);
+  EXPECT_TRUE(t.driving(0));
+  t.Observe(0, r, 0.8, false, true);
+  EXPECT_FALSE(t.driving(0));
+}
+
+TEST(TakeoverTest, StallsWithoutAPedestrianNearGoToStraightUntilTheEpisodeEnds) {
+  for (TakeoverMode mode : {TakeoverMode::kStraight, TakeoverMode::kYield}) {
+    TakeoverConfig c = YieldConfig();
+    c.mode = mode;
+    Takeover t(c, 2);
+    RobotState r;
+    t.Reset(0, r);
+    t.Reset(1, r);
+    // Slot 1 is not eligible (a sampled slot, or warm-up): never taken.
+    for (int i = 0; i < 3 * c.stall_steps; ++i) t.Observe(1, r, 0.5, false, false);
+    EXPECT_FALSE(t.driving(1));
+    // Slot 0 stalls with its nearest pedestrian 3 m off: `straight` in both modes (and with
+    // one 0.5 m off in the straight mode).
+    Stall(t, r, mode == TakeoverMode::kYield ? 3.0 : 0.5, c.stall_steps);
+    ASSERT_TRUE(t.driving(0));
+    EXPECT_EQ(t.takeovers(), 1);
+    EXPECT_EQ(t.yields(), 0);
+    float obs[kVectorObsSize] = {};
+    float a[2] = {9, 9}, s[2];
+    ASSERT_TRUE(t.Act(0, r, obs, a));
+    StraightAction(obs, s);
+    EXPECT_EQ(a[0], s[0]);
+    EXPECT_EQ(a[1], s[1]);
+    for (int i = 0; i < 100; ++i) t.Observe(0, r, 3.0, false, true);
+    EXPECT_TRUE(t.driving(0));  // to the end of the episode
+    t.Observe(0, r, 3.0, /*ended=*/true, true);
+    EXPECT_FALSE(t.driving(0));
+  }
+}
+
+TEST(TakeoverTest, ProgressReAnchorsTheDetector) {
+  const TakeoverConfig c = YieldConfig();
+  Takeover t(c, 1);
+  RobotState r;
+  t.Reset(0, r);
+  Stall(t, r, 1.0, c.stall_steps - 1);
+  // 0.35 m of progress, then the count starts again.
+  r.x += 0.35;
+  t.Observe(0, r, 1.0, false, true);
+  Stall(t, r, 1.0, c.stall_steps - 1);
+  EXPECT_FALSE(t.driving(0));
+  Stall(t, r, 1.0, 1);
+  EXPECT_TRUE(t.driving(0));
+}
+
+}  // namespace
+}  // namespace socnav
