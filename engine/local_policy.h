@@ -2,8 +2,9 @@
 // A local planner that acts on a whole batch: reads the BatchEnv's observations (and, for
 // classical planners, what the robot's sensor saw) and writes env.actions().
 //
-// Names (MakeLocalPolicy): "random", "straight" (engine/policies.h), "dwa" (engine/dwa.h), and
-// later "sac:<checkpoint>" (learner/). Evaluation and rollouts use only this interface.
+// Names (MakeLocalPolicy): "random", "straight" (engine/policies.h), "dwa" (engine/dwa.h),
+// "sac:<checkpoint>" (learner/), and "yield:<any of these>" (engine/takeover.h: that planner
+// with a yielding recovery). Evaluation and rollouts use only this interface.
 #include <cstdint>
 #include <memory>
 #include <string>

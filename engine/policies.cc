@@ -46,6 +46,7 @@ void ActTrivial(TrivialPolicy policy, BatchEnv& env, uint64_t seed, int64_t /*st
 #include "engine/dwa.h"
 #include "engine/local_policy.h"
 #include "engine/policy_registry.h"
+#include "engine/takeover.h"
 
 namespace socnav {
 namespace {
@@ -83,6 +84,13 @@ std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const Worl
   if (spec == "random" || spec == "straight")
     return std::make_unique<TrivialLocalPolicy>(ParseTrivialPolicy(spec), spec, seed);
   if (spec == "dwa") return MakeDwaPolicy(DwaConfig{}, config);
+  if (spec.rfind("yield:", 0) == 0) {
+    TakeoverConfig tc;
+    tc.stall_steps = 50;
+    tc.mode = TakeoverMode::kYield;
+    tc.straight_fallback = false;
+    return MakeYieldRecovery(MakeLocalPolicy(spec.substr(6), config, seed), tc);
+  }
   const size_t colon = spec.find(':');
   if (colon != std::string::npos) {
     const std::string prefix = spec.substr(0, colon);
@@ -99,7 +107,7 @@ std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const Worl
   }
   throw UsageError("local planner '" + spec +
                    "' is not one of: random, straight, dwa, sac:<checkpoint>, "
-                   "sac-sample:<checkpoint>");
+                   "sac-sample:<checkpoint>, yield:<one of these>");
 }
 
 }  // namespace socnav

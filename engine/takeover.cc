@@ -117,6 +117,8 @@ void Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool en
   } else if (eligible && ++s.steps >= config_.stall_steps) {
     if (config_.mode == TakeoverMode::kYield && nearest_ped_m <= config_.yield_radius_m) {
       StartYield(r, s);
+    } else if (!config_.straight_fallback) {
+      Anchor(r, s);
     } else {
       s.phase = Phase::kStraight;
       ++takeovers_;
@@ -141,6 +143,52 @@ bool Takeover::Act(int e, const RobotState& robot, const float* vector_obs,
       return true;
   }
   return false;
+}
+
+namespace {
+
+class YieldRecovery : public LocalPolicy {
+ public:
+  YieldRecovery(std::unique_ptr<LocalPolicy> inner, const TakeoverConfig& config)
+      : inner_(std::move(inner)), config_(config) {}
+  void Act(BatchEnv& env, int64_t step) override {
+    const int n = env.num_envs();
+    if (!takeover_) {
+      takeover_ = std::make_unique<Takeover>(config_, n);
+      serials_.assign(size_t(n), ~uint64_t(0));
+    }
+    // What the last step did, or a new episode.
+    for (int e = 0; e < n; ++e) {
+      if (env.done()[e]) continue;
+      const uint64_t serial = env.episode_serial(e);
+      if (serial != serials_[size_t(e)]) {
+        serials_[size_t(e)] = serial;
+        takeover_->Reset(e, env.robot(e));
+      } else {
+        takeover_->Observe(e, env.robot(e), NearestPedestrian(env, e), false, true);
+      }
+    }
+    inner_->Act(env, step);
+    float* a = env.actions();
+    for (int e = 0; e < n; ++e)
+      if (!env.done()[e])
+        takeover_->Act(e, env.robot(e), env.vector_obs() + size_t(e) * kVectorObsSize,
+                       a + 2 * size_t(e));
+  }
+  std::string name() const override { return "yield:" + inner_->name(); }
+
+ private:
+  std::unique_ptr<LocalPolicy> inner_;
+  TakeoverConfig config_;
+  std::unique_ptr<Takeover> takeover_;
+  std::vector<uint64_t> serials_;
+};
+
+}  // namespace
+
+std::unique_ptr<LocalPolicy> MakeYieldRecovery(std::unique_ptr<LocalPolicy> inner,
+                                               const TakeoverConfig& config) {
+  return std::make_unique<YieldRecovery>(std::move(inner), config);
 }
 
 }  // namespace socnav

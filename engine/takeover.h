@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/local_policy.h"
 #include "envs/batch_env.h"
 
 namespace socnav {
@@ -23,9 +24,11 @@ struct TakeoverConfig {
   int stall_steps = 0;            // not 0.3 m from where it was in this many steps (0: off)
   TakeoverMode mode = TakeoverMode::kStraight;
   double yield_radius_m = 1.3;    // a stall with the nearest pedestrian this close yields
-  double yield_back_m = 1.5;      // how far back along its own path the robot goes
-  double yield_clear_m = 2.0;     // then it waits until the nearest pedestrian is this far
-  int yield_max_steps = 80;       // or until the yield has lasted this long
+  double yield_back_m = 0.8;      // how far back along its own path the robot goes
+  double yield_clear_m = 1.5;     // then it waits until the nearest pedestrian is this far
+  int yield_max_steps = 40;       // or until the yield has lasted this long
+  bool straight_fallback = true;  // a stall with no pedestrian near goes to `straight` (else
+                                  // the count starts again)
 };
 
 // One vector of both actions for a unicycle heading for (tx, ty): forwards when the point is
@@ -74,5 +77,11 @@ class Takeover {
   std::vector<Slot> slots_;
   int64_t takeovers_ = 0, yields_ = 0;
 };
+
+// The local planner "yield:<inner>" (MakeLocalPolicy): `inner` drives, and a stall of 50 steps
+// with a pedestrian within 1.3 m yields as above; a stall with none near is left to `inner`.
+// A recovery behaviour for evaluation, and a measure of what yielding would resolve.
+std::unique_ptr<LocalPolicy> MakeYieldRecovery(std::unique_ptr<LocalPolicy> inner,
+                                               const TakeoverConfig& config);
 
 }  // namespace socnav

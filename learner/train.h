@@ -69,9 +69,9 @@ struct TrainLoopConfig {
   // (at most yield_max_steps in all) and hands back to the policy.
   std::string takeover = "straight";
   double yield_radius_m = 1.3;
-  double yield_back_m = 1.5;
-  double yield_clear_m = 2.0;
-  int yield_max_steps = 80;
+  double yield_back_m = 0.8;
+  double yield_clear_m = 1.5;
+  int yield_max_steps = 40;
   int64_t log_interval = 10000;   // env steps between metrics.jsonl lines
   int policy_sync_updates = 20;   // updates between weight copies into the collection policy
   int64_t budget_steps = 0;       // stop at this many env steps in total (0: no limit)

@@ -133,7 +133,8 @@ void AddEvalCommand(CLI::App& root, Runner* run) {
       "[config.yaml] then key.sub=value overrides (e.g. configs/eval/table1.yaml eval.episodes=5)");
   cmd->add_option("--local", args->local,
                   "local planner: straight, random, dwa, sac:<checkpoint> (the mean action), "
-                  "sac-sample:<checkpoint> (sampled actions)");
+                  "sac-sample:<checkpoint> (sampled actions), yield:<any of these> (with a "
+                  "yielding recovery from stalls)");
   cmd->add_option("--global", args->global, "global planner: none, astar, ppp");
   cmd->add_option("--episodes", args->episodes, "episodes per scene, pedestrian count and mode");
   cmd->add_option("--peds", args->peds, "pedestrian counts: 3,5,7 or 3..10");

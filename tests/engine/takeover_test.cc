@@ -2,7 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
+#include <algorithm>
 #include <cmath>
+#include <memory>
+#include <vector>
 
 #include "core/error.h"
 #include "engine/policies.h"
@@ -81,8 +86,8 @@ TEST(TakeoverTest, YieldBacksAlongThePathWaitsThenHandsBack) {
   ASSERT_TRUE(t.driving(0));
   EXPECT_EQ(t.yields(), 1);
   EXPECT_EQ(t.takeovers(), 0);
-  // It backs out (facing the way it came) to 1.5 m behind, then waits while the pedestrian is
-  // within 2 m, and hands back once it is not.
+  // It backs out (facing the way it came) to 0.8 m behind, then waits while the pedestrian is
+  // within 1.5 m, and hands back once it is not.
   float a[2];
   int steps = 0;
   for (; steps < 60; ++steps) {
@@ -97,9 +102,9 @@ TEST(TakeoverTest, YieldBacksAlongThePathWaitsThenHandsBack) {
   for (int i = 0; i < 5; ++i) {
     ASSERT_TRUE(t.Act(0, r, nullptr, a));
     EXPECT_EQ(a[0], 0.0f);
-    t.Observe(0, r, 1.5, false, true);
+    t.Observe(0, r, 1.2, false, true);
   }
-  t.Observe(0, r, 2.5, false, true);
+  t.Observe(0, r, 1.6, false, true);
   EXPECT_FALSE(t.driving(0));
   EXPECT_FALSE(t.Act(0, r, nullptr, a));
   // Back under the policy, a second stall yields again from where it now is.
@@ -167,6 +172,76 @@ TEST(TakeoverTest, ProgressReAnchorsTheDetector) {
   EXPECT_FALSE(t.driving(0));
   Stall(t, r, 1.0, 1);
   EXPECT_TRUE(t.driving(0));
+}
+
+// Drives `straight` for 30 steps, then stands still: a stall at step 80.
+class DriveThenStop : public LocalPolicy {
+ public:
+  void Act(BatchEnv& env, int64_t step) override {
+    for (int e = 0; e < env.num_envs(); ++e) {
+      float* a = env.actions() + 2 * e;
+      if (step < 30) {
+        StraightAction(env.vector_obs() + size_t(e) * kVectorObsSize, a);
+      } else {
+        a[0] = a[1] = 0.0f;
+      }
+    }
+  }
+  std::string name() const override { return "drive-then-stop"; }
+};
+
+// The recovery planner on a BatchEnv: it leaves the inner planner alone until a stall, then
+// backs the robots with a pedestrian near and only those.
+TEST(YieldRecoveryTest, BacksOnlyRobotsStalledNearAPedestrian) {
+  WorldConfig c;
+  c.env.seed = 5;
+  c.env.threads = 1;
+  c.crowd.peds_min = c.crowd.peds_max = 8;
+  c.crowd.mode = "coop";
+  constexpr int kEnvs = 24;
+  BatchEnv env(c, kEnvs, {"proc:11:16", "proc:12:18"});
+  env.set_auto_reset(false);
+  env.Reset();
+  TakeoverConfig tc;
+  tc.stall_steps = 50;
+  tc.mode = TakeoverMode::kYield;
+  tc.straight_fallback = false;
+  auto policy = MakeYieldRecovery(std::make_unique<DriveThenStop>(), tc);
+  EXPECT_EQ(policy->name(), "yield:drive-then-stop");
+  DriveThenStop inner;
+  std::vector<float> want(2 * kEnvs);
+  std::vector<double> ped_at_100(kEnvs, 0.0);
+  std::vector<bool> taken(kEnvs, false);
+  int backed = 0, left_alone_far = 0;
+  for (int t = 0; t < 120; ++t) {
+    inner.Act(env, t);
+    std::copy(env.actions(), env.actions() + 2 * kEnvs, want.begin());
+    std::vector<double> ped(kEnvs);
+    for (int e = 0; e < kEnvs; ++e) ped[size_t(e)] = NearestPedestrian(env, e);
+    if (t == 100) ped_at_100 = ped;
+    policy->Act(env, t);
+    for (int e = 0; e < kEnvs; ++e) {
+      if (env.done()[e] || taken[size_t(e)]) continue;
+      if (env.actions()[2 * e] == want[2 * size_t(e)] &&
+          env.actions()[2 * e + 1] == want[2 * size_t(e) + 1])
+        continue;
+      // The first step the recovery drives: a stall (50 steps at least) with a pedestrian near.
+      taken[size_t(e)] = true;
+      ++backed;
+      EXPECT_GE(t, tc.stall_steps) << "env " << e;
+      EXPECT_LE(ped[size_t(e)], tc.yield_radius_m) << "env " << e << " step " << t;
+    }
+    env.Step();
+  }
+  // Robots standing since step 30 with no pedestrian near are left to the inner planner.
+  for (int e = 0; e < kEnvs; ++e)
+    left_alone_far += !env.done()[e] && !taken[size_t(e)] && ped_at_100[size_t(e)] > 2.0;
+  EXPECT_GT(backed, 0);
+  EXPECT_GT(left_alone_far, 0);
+  // By name, around any planner.
+  EXPECT_EQ(MakeLocalPolicy("yield:straight", c, 0)->name(), "yield:straight");
+  EXPECT_THROW(MakeLocalPolicy("yield:nope", c, 0), UsageError);
+  std::printf("yield recovery: %d of %d robots backed, %d left alone\n", backed, kEnvs, left_alone_far);
 }
 
 }  // namespace
