@@ -80,13 +80,13 @@ void Takeover::StartYield(const RobotState& r, Slot& s) {
   ++yields_;
 }
 
-void Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool ended,
+bool Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool ended,
                        bool eligible) {
-  if (config_.stall_steps <= 0) return;
+  if (config_.stall_steps <= 0) return false;
   Slot& s = slots_[size_t(e)];
   if (ended) {
     Reset(e, r);
-    return;
+    return false;
   }
   if (s.phase == Phase::kBack || s.phase == Phase::kWait) {
     ++s.yield_steps;
@@ -97,9 +97,9 @@ void Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool en
       s.phase = Phase::kPolicy;
       Anchor(r, s);
     }
-    return;
+    return false;
   }
-  if (s.phase == Phase::kStraight) return;
+  if (s.phase == Phase::kStraight) return false;
   // The path the robot drove, for a later yield.
   const int last = s.trail_len - 1;
   if (std::hypot(r.x - s.trail_x[last], r.y - s.trail_y[last]) >= kTrailStep) {
@@ -117,13 +117,17 @@ void Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool en
   } else if (eligible && ++s.steps >= config_.stall_steps) {
     if (config_.mode == TakeoverMode::kYield && nearest_ped_m <= config_.yield_radius_m) {
       StartYield(r, s);
-    } else if (!config_.straight_fallback) {
-      Anchor(r, s);
-    } else {
-      s.phase = Phase::kStraight;
-      ++takeovers_;
+      return true;
     }
+    if (!config_.straight_fallback) {
+      Anchor(r, s);
+      return false;
+    }
+    s.phase = Phase::kStraight;
+    ++takeovers_;
+    return true;
   }
+  return false;
 }
 
 bool Takeover::Act(int e, const RobotState& robot, const float* vector_obs,

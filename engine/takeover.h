@@ -46,9 +46,9 @@ class Takeover {
   // Slot e has started an episode with its robot at `robot`: forget its stall and path.
   void Reset(int e, const RobotState& robot);
   // After a step of slot e: `ended` (its episode ended; `robot` is the new start pose) or
-  // progress re-anchors; a stall of an `eligible` slot hands it to the teacher.
-  // `nearest_ped_m`: NearestPedestrian after the step.
-  void Observe(int e, const RobotState& robot, double nearest_ped_m, bool ended, bool eligible);
+  // progress re-anchors; a stall of an `eligible` slot hands it to the teacher (returns true on
+  // that step). `nearest_ped_m`: NearestPedestrian after the step.
+  bool Observe(int e, const RobotState& robot, double nearest_ped_m, bool ended, bool eligible);
   // If the teacher drives slot e, writes its two actions and returns true. `vector_obs`: the
   // slot's observation (kVectorObsSize floats), for `straight`.
   bool Act(int e, const RobotState& robot, const float* vector_obs, float* action) const;

@@ -17,13 +17,19 @@ RewardTerms ComputeReward(const RewardConfig& c, const RobotConfig& robot,
   } else {
     const bool baseline = c.preset == "rl_baseline";
     if (in.waypoint_reached) t.waypoint_reached = c.waypoint_reached;
-    t.waypoint_distance = c.waypoint_distance * (in.waypoint_dist_prev_m - in.waypoint_dist_now_m) /
-                          (robot.max_speed_mps * robot.dt_s);
+    // Normalised by the most one step can do; a robot that cannot move (or turn) gets 0, not
+    // the NaN of 0 / 0.
+    const double max_move = robot.max_speed_mps * robot.dt_s;
+    const double max_turn = robot.max_turn_rps * robot.dt_s;
+    if (max_move > 0)
+      t.waypoint_distance =
+          c.waypoint_distance * (in.waypoint_dist_prev_m - in.waypoint_dist_now_m) / max_move;
     if (!baseline) {
       if (c.orientation_mode == "difference") {
-        t.orientation = c.orientation *
-                        (std::abs(in.waypoint_bearing_prev) - std::abs(in.waypoint_bearing_now)) /
-                        (robot.max_turn_rps * robot.dt_s);
+        if (max_turn > 0)
+          t.orientation = c.orientation *
+                          (std::abs(in.waypoint_bearing_prev) - std::abs(in.waypoint_bearing_now)) /
+                          max_turn;
       } else {
         t.orientation = -c.orientation * std::abs(in.waypoint_bearing_now) / M_PI;
       }

@@ -504,6 +504,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   tc.yield_clear_m = cfg.train.yield_clear_m;
   tc.yield_max_steps = cfg.train.yield_max_steps;
   Takeover takeover(tc, n);
+  std::vector<float> penalised;  // the step's rewards with train.takeover_penalty added
   std::vector<float> actions(size_t(n) * 2);
   std::vector<uint8_t> kinds(static_cast<size_t>(n));
   std::vector<double> returns(size_t(n), 0.0);
@@ -596,11 +597,28 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       const float* rw = env->rewards();
       const uint8_t* term = env->terminated();
       const uint8_t* trunc = env->truncated();
+      // The stall detector, before the transitions go in: the step a teacher takes a slot over
+      // carries train.takeover_penalty, so needing the teacher costs the policy something.
+      const float* stored_rw = rw;
+      if (tc.stall_steps > 0) {
+        for (int e = sampled; e < n; ++e) {
+          if (!is_mean(e)) continue;
+          const bool taken = takeover.Observe(e, env->robot(e), NearestPedestrian(*env, e),
+                                              term[e] || trunc[e], !warm);
+          if (taken && cfg.train.takeover_penalty != 0) {
+            if (stored_rw == rw) {
+              penalised.assign(rw, rw + n);
+              stored_rw = penalised.data();
+            }
+            penalised[size_t(e)] += float(cfg.train.takeover_penalty);
+          }
+        }
+      }
       if (prioritised)
         ClassifyTransitions(*env, cfg.replay, cfg.sensor.ped_dist_scale_m, kinds.data());
       {
         std::lock_guard<std::mutex> lk(replay_mu);
-        replay.Add(actions.data(), rw, term, trunc, CurrentObs(*env), FinalObs(*env),
+        replay.Add(actions.data(), stored_rw, term, trunc, CurrentObs(*env), FinalObs(*env),
                    prioritised ? kinds.data() : nullptr);
       }
       replanner->Update(*env);
@@ -608,9 +626,6 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       const auto& finished = env->finished();
       for (int e = 0; e < n; ++e) {
         returns[size_t(e)] += rw[e];
-        if (is_mean(e) && tc.stall_steps > 0)
-          takeover.Observe(e, env->robot(e), NearestPedestrian(*env, e), term[e] || trunc[e],
-                           !warm);
         if (term[e] || trunc[e]) {
           if (fin < finished.size()) {
             interval_stats.Add(finished[fin], returns[size_t(e)]);

@@ -82,8 +82,9 @@ TEST(TakeoverTest, YieldBacksAlongThePathWaitsThenHandsBack) {
   const double stall_x = r.x;
   Stall(t, r, 1.0, c.stall_steps - 1);
   EXPECT_FALSE(t.driving(0));
-  Stall(t, r, 1.0, 1);
+  EXPECT_TRUE(t.Observe(0, r, 1.0, false, true));  // true on the step it takes over
   ASSERT_TRUE(t.driving(0));
+  EXPECT_FALSE(t.Observe(0, r, 1.0, false, true));
   EXPECT_EQ(t.yields(), 1);
   EXPECT_EQ(t.takeovers(), 0);
   // It backs out (facing the way it came) to 0.8 m behind, then waits while the pedestrian is

@@ -47,6 +47,22 @@ TEST(Rewards, WaypointDistanceFullSpeedIsPointThree) {
   EXPECT_NEAR(Reward(in).waypoint_distance, -0.3, 1e-12);
 }
 
+// A robot configured not to move (or not to turn) still gets finite rewards: a NaN here would
+// poison every critic update that samples the transition.
+TEST(Rewards, ARobotThatCannotMoveGetsFiniteRewards) {
+  RewardInputs in;
+  in.waypoint_dist_prev_m = in.waypoint_dist_now_m = 2.0;
+  in.waypoint_bearing_prev = in.waypoint_bearing_now = 0.5;
+  RobotConfig still;
+  still.max_speed_mps = 0;
+  still.max_turn_rps = 0;
+  const RewardTerms t = ComputeReward(RewardConfig{}, still, kCollision, in);
+  EXPECT_TRUE(std::isfinite(t.total));
+  EXPECT_DOUBLE_EQ(t.waypoint_distance, 0.0);
+  EXPECT_DOUBLE_EQ(t.orientation, 0.0);
+  EXPECT_DOUBLE_EQ(t.total, RewardConfig{}.timestep);
+}
+
 TEST(Rewards, OrientationDifferenceAndAbsolute) {
   RewardInputs in;
   // Turning pi/20 (w_max * dt) toward the waypoint.

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "engine/local_policy.h"
+#include "engine/hdf5.h"
 #include "learner/replay.h"
 #include "learner/sac.h"
 #include "learner/tb_writer.h"
@@ -159,6 +160,24 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   EXPECT_EQ(yl.back()["takeovers"].get<int64_t>(), 0);
   EXPECT_GE(yl.back()["yields"].get<int64_t>(), 2 * 2 * 2);
   fs::remove_all(dir);
+  // train.takeover_penalty lands on the transitions where the teacher takes over, in the replay
+  // (read back from the checkpoint), and nowhere else: no reward of the env is below -20.
+  cfg.train.takeover = "straight";
+  cfg.checkpoint.replay = true;
+  for (double penalty : {0.0, -100.0}) {
+    cfg.train.takeover_penalty = penalty;
+    RunTraining(cfg, options);
+    const int64_t takeovers = ReadMetrics(dir).back()["takeovers"].get<int64_t>();
+    const std::vector<float> rewards =
+        h5::File::Open(Latest(dir) / "replay.h5").Read<float>("rewards");
+    int64_t penalised = 0;
+    for (float r : rewards) penalised += r < -50.0f;
+    EXPECT_EQ(penalised, penalty != 0 ? takeovers : 0) << "penalty " << penalty;
+    EXPECT_GT(takeovers, 0);
+    fs::remove_all(dir);
+  }
+  cfg.checkpoint.replay = false;
+  cfg.train.takeover_penalty = 0;
   cfg.train.takeover = "push";
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
   cfg.train.takeover = "straight";
