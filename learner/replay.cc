@@ -298,6 +298,11 @@ int64_t ReplayBuffer::NewRow(const ObsView& obs, int env) {
   }
   std::memcpy(&s_->vec[row * spec_.vector_size], obs.vector_obs + env * spec_.vector_size,
               sizeof(float) * size_t(spec_.vector_size));
+  // What Add fills in later starts defined, so a checkpoint never stores stale bytes for the
+  // rows still waiting for their step.
+  s_->action[2 * row] = s_->action[2 * row + 1] = 0.0f;
+  s_->reward[row] = 0.0f;
+  s_->next[row] = 0;
   s_->pos[row] = -1;
   s_->flags[row] = 0;
   s_->serial[row] = ++serial_;
