@@ -31,17 +31,6 @@ void DriveToPoint(const RobotState& robot, double tx, double ty, float* action) 
   action[0] = float(back ? -speed : speed);
 }
 
-double NearestPedestrian(const BatchEnv& env, int e) {
-  const CrowdState& c = env.crowd();
-  const RobotState& r = env.robot(e);
-  double d = 1e9;
-  for (int i = 1; i < c.capacity(); ++i) {  // slot 0 is the robot's (cooperative mode)
-    const int k = c.Slot(e, i);
-    if (c.active[k]) d = std::min(d, std::hypot(r.x - c.px[k], r.y - c.py[k]));
-  }
-  return d;
-}
-
 Takeover::Takeover(const TakeoverConfig& config, int num_envs)
     : config_(config), slots_(static_cast<size_t>(num_envs)) {}
 
@@ -169,7 +158,7 @@ class YieldRecovery : public LocalPolicy {
         serials_[size_t(e)] = serial;
         takeover_->Reset(e, env.robot(e));
       } else {
-        takeover_->Observe(e, env.robot(e), NearestPedestrian(env, e), false, true);
+        takeover_->Observe(e, env.robot(e), env.NearestPedestrianDistance(e), false, true);
       }
     }
     inner_->Act(env, step);

@@ -36,9 +36,6 @@ struct TakeoverConfig {
 // slowing while it turns.
 void DriveToPoint(const RobotState& robot, double tx, double ty, float* action);
 
-// Distance from env slot e's robot to its nearest active pedestrian (1e9 when none).
-double NearestPedestrian(const BatchEnv& env, int e);
-
 class Takeover {
  public:
   Takeover(const TakeoverConfig& config, int num_envs);
@@ -47,7 +44,7 @@ class Takeover {
   void Reset(int e, const RobotState& robot);
   // After a step of slot e: `ended` (its episode ended; `robot` is the new start pose) or
   // progress re-anchors; a stall of an `eligible` slot hands it to the teacher (returns true on
-  // that step). `nearest_ped_m`: NearestPedestrian after the step.
+  // that step). `nearest_ped_m`: BatchEnv::NearestPedestrianDistance after the step.
   bool Observe(int e, const RobotState& robot, double nearest_ped_m, bool ended, bool eligible);
   // If the teacher drives slot e, writes its two actions and returns true. `vector_obs`: the
   // slot's observation (kVectorObsSize floats), for `straight`.

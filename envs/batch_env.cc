@@ -192,6 +192,16 @@ void BatchEnv::Observe(int env) {
   s.nearest_visible_m = res.nearest_visible_dist_m;
 }
 
+double BatchEnv::NearestPedestrianDistance(int env) const {
+  const RobotState& robot = robots_[env];
+  double d = 1e9;
+  for (int i = 1; i < capacity_; ++i) {  // slot 0 is the robot's
+    const int k = crowd_.Slot(env, i);
+    if (crowd_.active[k]) d = std::min(d, Dist(robot.x, robot.y, crowd_.px[k], crowd_.py[k]));
+  }
+  return d;
+}
+
 bool BatchEnv::BrokenState(int env) const {
   const RobotState& r = robots_[env];
   if (!std::isfinite(r.x) || !std::isfinite(r.y) || !std::isfinite(r.yaw)) return true;
@@ -275,11 +285,7 @@ void BatchEnv::StepEnv(int env, int thread) {
   }
 
   // Events: pedestrian distances, goal.
-  double min_ped = 1e9;
-  for (int i = 1; i < capacity_; ++i) {
-    const int k = crowd_.Slot(env, i);
-    if (crowd_.active[k]) min_ped = std::min(min_ped, Dist(robot.x, robot.y, crowd_.px[k], crowd_.py[k]));
-  }
+  const double min_ped = NearestPedestrianDistance(env);
   const EpisodeConfig& ep = config_.episode;
   const bool collision = min_ped < ep.collision_radius_m;
   const bool success = !collision && Dist(robot.x, robot.y, s.goal.x, s.goal.y) <= ep.goal_radius_m;

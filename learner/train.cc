@@ -603,7 +603,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       if (tc.stall_steps > 0) {
         for (int e = sampled; e < n; ++e) {
           if (!is_mean(e)) continue;
-          const bool taken = takeover.Observe(e, env->robot(e), NearestPedestrian(*env, e),
+          const bool taken = takeover.Observe(e, env->robot(e), env->NearestPedestrianDistance(e),
                                               term[e] || trunc[e], !warm);
           if (taken && cfg.train.takeover_penalty != 0) {
             if (stored_rw == rw) {

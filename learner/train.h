@@ -38,6 +38,7 @@
 
 #include "core/config.h"
 #include "engine/replanner.h"
+#include "engine/takeover.h"
 #include "envs/batch_env.h"
 #include "learner/config.h"
 
@@ -67,11 +68,12 @@ struct TrainLoopConfig {
   // episode; `yield`, when the nearest pedestrian is within yield_radius_m, backs the robot
   // yield_back_m along its own path, waits there until that pedestrian is yield_clear_m away
   // (at most yield_max_steps in all) and hands back to the policy.
+  // The defaults are the teacher's own (engine/takeover.h).
   std::string takeover = "straight";
-  double yield_radius_m = 1.3;
-  double yield_back_m = 0.8;
-  double yield_clear_m = 1.5;
-  int yield_max_steps = 40;
+  double yield_radius_m = TakeoverConfig{}.yield_radius_m;
+  double yield_back_m = TakeoverConfig{}.yield_back_m;
+  double yield_clear_m = TakeoverConfig{}.yield_clear_m;
+  int yield_max_steps = TakeoverConfig{}.yield_max_steps;
   // Added to the reward of the transition on which a teacher takes a slot over (0: none): with
   // it the teacher's rescue does not make stalling look free to the critic.
   double takeover_penalty = 0.0;

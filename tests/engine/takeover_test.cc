@@ -218,7 +218,7 @@ TEST(YieldRecoveryTest, BacksOnlyRobotsStalledNearAPedestrian) {
     inner.Act(env, t);
     std::copy(env.actions(), env.actions() + 2 * kEnvs, want.begin());
     std::vector<double> ped(kEnvs);
-    for (int e = 0; e < kEnvs; ++e) ped[size_t(e)] = NearestPedestrian(env, e);
+    for (int e = 0; e < kEnvs; ++e) ped[size_t(e)] = env.NearestPedestrianDistance(e);
     if (t == 100) ped_at_100 = ped;
     policy->Act(env, t);
     for (int e = 0; e < kEnvs; ++e) {
