@@ -56,6 +56,14 @@ struct SacConfig {
   double log_std_min = -20.0;
   double log_std_max = 2.0;
   bool freeze_encoder = false;  // the reference's frozen random encoder (not in any optimiser)
+  // Q-filtered behaviour cloning (Nair et al. 2018, "Overcoming exploration in RL with
+  // demonstrations"): on the replay's demonstration transitions (a teacher drove; see
+  // train.bc_demos) whose action the critic rates above the policy's mean action, the actor
+  // loss gains bc_weight x the mean squared distance from tanh(mean) to that action. The
+  // critic alone only moves the actor along the gradient near its own action, so a teacher's
+  // manoeuvre far from it (backing away from a pedestrian) is otherwise never taken up.
+  // 0: plain SAC.
+  double bc_weight = 0.0;
   RaysConfig rays;
   template <class V> void Visit(V& v) {
     v.Field("encoder", encoder, OneOf{{"rays", "cnn", "paper", "vector"}});
@@ -76,6 +84,7 @@ struct SacConfig {
     v.Field("log_std_min", log_std_min, Range{-50.0, 10.0});
     v.Field("log_std_max", log_std_max, Range{-50.0, 10.0});
     v.Field("freeze_encoder", freeze_encoder);
+    v.Field("bc_weight", bc_weight, Range{0.0, 1e6});
     v.Field("rays", rays);
   }
 };

@@ -26,7 +26,9 @@ constexpr const char* kHeaderNames[kHeaderFields] = {
     "map_cells", "vector_size", "capacity", "rows", "finals", "num_envs",
     "row_writes", "final_writes", "added", "sample_calls", "serial"};
 constexpr uint64_t kSampleStream = 0x5a3b1e;
-constexpr uint8_t kFlagTerminated = 1, kFlagTruncated = 2;
+// Per-row flags. kFlagDemo came later and reuses the byte, so older replay files load as
+// holding no demonstrations.
+constexpr uint8_t kFlagTerminated = 1, kFlagTruncated = 2, kFlagDemo = 4;
 
 int64_t LocalBytes(const ObsSpec& s) { return (s.map_bytes() + 3) / 4; }
 int64_t PedBytes(const ObsSpec& s) { return (s.map_bytes() + 7) / 8; }
@@ -171,6 +173,7 @@ void ReplayBatch::Resize(int batch, const ObsSpec& spec) {
   rewards.resize(size_t(batch));
   terminated.resize(size_t(batch));
   kinds.resize(size_t(batch));
+  demos.resize(size_t(batch));
 }
 
 // Flat arrays, allocated uninitialised so that untouched capacity costs no resident memory.
@@ -318,7 +321,7 @@ void ReplayBuffer::Start(const ObsView& obs) {
 
 void ReplayBuffer::Add(const float* actions, const float* rewards, const uint8_t* terminated,
                        const uint8_t* truncated, const ObsView& obs, const ObsView& final_obs,
-                       const uint8_t* kinds) {
+                       const uint8_t* kinds, const uint8_t* demos) {
   if (pending_row_[0] < 0) throw Error("replay: Add before Start");
   const int64_t cells = spec_.map_bytes();
   for (int e = 0; e < num_envs_; ++e) {
@@ -330,7 +333,8 @@ void ReplayBuffer::Add(const float* actions, const float* rewards, const uint8_t
       s_->action[2 * row + 1] = actions[2 * e + 1];
       s_->reward[row] = rewards[e];
       s_->flags[row] = uint8_t((terminated[e] ? kFlagTerminated : 0) |
-                               (truncated[e] ? kFlagTruncated : 0));
+                               (truncated[e] ? kFlagTruncated : 0) |
+                               (demos && demos[e] ? kFlagDemo : 0));
     }
     if (ended && alive) {
       // The next observation is the final one; its slot's previous owner loses its transition.
@@ -406,6 +410,7 @@ void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps) {
     out->rewards[size_t(b)] = s_->reward[row];
     out->terminated[size_t(b)] = (s_->flags[row] & kFlagTerminated) ? 1 : 0;
     out->kinds[size_t(b)] = uint8_t(k);
+    out->demos[size_t(b)] = (s_->flags[row] & kFlagDemo) ? 1 : 0;
   }
 }
 

@@ -67,6 +67,7 @@ struct ReplayBatch {
   std::vector<float> rewards;                                                // [B]
   std::vector<uint8_t> terminated;  // [B] 1: success or collision, the target does not bootstrap
   std::vector<uint8_t> kinds;       // [B] TransitionKind
+  std::vector<uint8_t> demos;       // [B] 1: a teacher chose the action (Add's `demos`)
   ObsView obs() const { return {local_maps.data(), ped_maps.data(), vector_obs.data()}; }
   ObsView next_obs() const {
     return {next_local_maps.data(), next_ped_maps.data(), next_vector_obs.data()};
@@ -94,11 +95,12 @@ class ReplayBuffer {
   void Start(const ObsView& obs);
   // One batch step of all N envs: the actions taken, the rewards and flags of the step, the
   // observation now in the env buffers (the reset observation where an env ended), the final
-  // observation of each env that ended (read only where terminated|truncated) and the kinds
-  // (null: all kKindOther).
+  // observation of each env that ended (read only where terminated|truncated), the kinds
+  // (null: all kKindOther) and which actions a teacher chose (null: none; for
+  // learner.bc_weight).
   void Add(const float* actions, const float* rewards, const uint8_t* terminated,
            const uint8_t* truncated, const ObsView& obs, const ObsView& final_obs,
-           const uint8_t* kinds);
+           const uint8_t* kinds, const uint8_t* demos = nullptr);
 
   // Draws `batch` transitions; the buffer must hold at least one (size() > 0). With
   // maps = false the maps are not unpacked (SacLearner::uses_maps() is false: encoder vector).

@@ -5,6 +5,7 @@
 #include <malloc.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <mutex>
@@ -255,6 +256,9 @@ struct ActorImpl : nn::Module {
   // Reparameterised sample with given noise: (action, log pi [B, 1]).
   std::pair<Tensor, Tensor> Sample(const Tensor& x, const Tensor& eps) {
     auto [mu, ls] = Heads(x);
+    return Squash(mu, ls, eps);
+  }
+  static std::pair<Tensor, Tensor> Squash(const Tensor& mu, const Tensor& ls, const Tensor& eps) {
     const Tensor u = mu + ls.exp() * eps;
     return {torch::tanh(u), SquashedLogProb(u, ls, eps)};
   }
@@ -606,11 +610,37 @@ struct SacLearner::Impl {
     // Actor on detached features, critics frozen (their weights get no gradient).
     const Tensor feat_d = feat.detach();
     for (auto& p : critic->parameters()) p.set_requires_grad(false);
-    auto [pi, logp] = actor->Sample(feat_d, eps_pi);
+    auto [mu, ls] = actor->Heads(feat_d);
+    auto [pi, logp] = ActorImpl::Squash(mu, ls, eps_pi);
     auto [pq1, pq2] = critic->forward(feat_d, pi);
     const Tensor actor_loss = (alpha * logp - torch::min(pq1, pq2)).mean();
+    Tensor total_loss = actor_loss;
+    if (config.bc_weight > 0 &&
+        std::find(batch.demos.begin(), batch.demos.end(), 1) != batch.demos.end()) {
+      // Q-filtered behaviour cloning: pull tanh(mean) towards the demonstrations the critic
+      // rates above it.
+      const Tensor mean_a = torch::tanh(mu);
+      Tensor keep;
+      {
+        torch::NoGradGuard guard;
+        const Tensor demo =
+            torch::from_blob(const_cast<uint8_t*>(batch.demos.data()), {b, 1}, torch::kUInt8)
+                .to(device)
+                .to(torch::kFloat);
+        auto [d1, d2] = critic->forward(feat_d, action);
+        auto [m1, m2] = critic->forward(feat_d, mean_a.detach());
+        keep = demo * (torch::min(d1, d2) > torch::min(m1, m2)).to(torch::kFloat);
+      }
+      const double kept = keep.sum().item<double>();
+      out.bc_rows = kept / double(b);
+      if (kept > 0) {
+        const Tensor bc = ((mean_a - action).pow(2).sum(1, true) * keep).sum() / kept;
+        total_loss = actor_loss + config.bc_weight * bc;
+        out.bc = bc.item<double>();
+      }
+    }
     actor_opt->zero_grad();
-    actor_loss.backward();
+    total_loss.backward();
     actor_opt->step();
     for (auto& p : critic->parameters()) p.set_requires_grad(true);
 

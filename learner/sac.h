@@ -57,6 +57,9 @@ struct SacLosses {
   double alpha = 0;      // the alpha used in this update
   double entropy = 0;    // mean -log pi of the sampled actions
   double q_mean = 0;     // mean Q1 on the batch
+  double bc = 0;         // learner.bc_weight: the mean squared distance on the rows it pulled
+  double bc_rows = 0;    // the fraction of the batch it pulled (demonstrations the critic rated
+                         // above the policy's mean action)
 };
 
 // Inference only: the encoder and actor of a learner (a copy), e.g. for collection or `eval`.

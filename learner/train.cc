@@ -97,8 +97,11 @@ struct EpisodeStats {
 struct LossSums {
   int64_t n = 0;
   double critic = 0, actor = 0, alpha_loss = 0, alpha = 0, entropy = 0, q_mean = 0;
+  double bc = 0, bc_rows = 0;
   void Add(const SacLosses& l) {
     ++n;
+    bc += l.bc;
+    bc_rows += l.bc_rows;
     critic += l.critic;
     actor += l.actor;
     alpha_loss += l.alpha_loss;
@@ -210,6 +213,12 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
   if (c.train.mean_action_fraction + c.train.straight_fraction > 1.0)
     throw ConfigError("config: train.mean_action_fraction + train.straight_fraction is above 1");
   ParseTakeoverMode(c.train.takeover, "train.takeover");
+  const bool takeover_demos = c.train.takeover_steps > 0 && c.train.mean_action_fraction > 0;
+  const bool straight_demos = c.train.bc_demos == "teachers" && c.train.straight_fraction > 0;
+  if (c.learner.bc_weight > 0 && !takeover_demos && !straight_demos)
+    throw ConfigError(
+        "config: learner.bc_weight needs demonstrations: train.takeover_steps with "
+        "train.mean_action_fraction, or train.bc_demos=teachers with train.straight_fraction");
   if (c.validation.peds.empty()) throw ConfigError("config: validation.peds is empty");
   if (c.validation.modes.empty()) throw ConfigError("config: validation.modes is empty");
   return c;
@@ -507,6 +516,9 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   std::vector<float> penalised;  // the step's rewards with train.takeover_penalty added
   std::vector<float> actions(size_t(n) * 2);
   std::vector<uint8_t> kinds(static_cast<size_t>(n));
+  // Which of the step's actions a teacher chose (replay demonstrations, learner.bc_weight).
+  std::vector<uint8_t> demos(static_cast<size_t>(n), 0);
+  const bool straight_demos = cfg.train.bc_demos == "teachers";
   std::vector<double> returns(size_t(n), 0.0);
   const bool prioritised = cfg.replay.sampling == "reward_type";
   const int64_t learn_min =
@@ -586,12 +598,15 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         }
         const float* vec = CurrentObs(*env).vector_obs;
         for (int e = sampled; e < n; ++e)
-          if (is_straight(e))
+          if (is_straight(e)) {
             StraightAction(vec + size_t(e) * kVectorObsSize, &actions[2 * size_t(e)]);
-          else
-            takeover.Act(e, env->robot(e), vec + size_t(e) * kVectorObsSize,
-                         &actions[2 * size_t(e)]);
+            demos[size_t(e)] = straight_demos;
+          } else {
+            demos[size_t(e)] = takeover.Act(e, env->robot(e), vec + size_t(e) * kVectorObsSize,
+                                            &actions[2 * size_t(e)]);
+          }
       }
+      if (warm) std::fill(demos.begin(), demos.end(), uint8_t(0));
       std::copy(actions.begin(), actions.end(), env->actions());
       env->Step();
       const float* rw = env->rewards();
@@ -619,7 +634,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       {
         std::lock_guard<std::mutex> lk(replay_mu);
         replay.Add(actions.data(), stored_rw, term, trunc, CurrentObs(*env), FinalObs(*env),
-                   prioritised ? kinds.data() : nullptr);
+                   prioritised ? kinds.data() : nullptr, demos.data());
       }
       replanner->Update(*env);
       size_t fin = 0;
@@ -705,6 +720,10 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         j["alpha_loss"] = NumOrNull(ls.alpha_loss, ls.n);
         j["q_mean"] = NumOrNull(ls.q_mean, ls.n);
         j["entropy"] = NumOrNull(ls.entropy, ls.n);
+        if (cfg.learner.bc_weight > 0) {
+          j["bc_loss"] = NumOrNull(ls.bc, ls.n);
+          j["bc_rows"] = NumOrNull(ls.bc_rows, ls.n);
+        }
         j["alpha"] = alpha;
         j["env_steps_per_s"] = double(env_steps - steps_at_log) / dt;
         j["updates_per_s"] = double(upd - updates_at_log) / dt;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -60,7 +61,7 @@ struct Expected {
   std::vector<uint8_t> local, ped, next_local, next_ped;
   std::vector<float> vec, next_vec;
   float a0, a1, reward;
-  uint8_t terminated;
+  uint8_t terminated, demo;
 };
 
 TEST(ReplayTest, StoresTransitionsAndNextObservationsExactly) {
@@ -80,18 +81,19 @@ TEST(ReplayTest, StoresTransitionsAndNextObservationsExactly) {
   for (int t = 0; t < 200; ++t) {
     RandomObs before = obs;
     std::vector<float> actions(2 * n), rewards(n);
-    std::vector<uint8_t> term(n), trunc(n);
+    std::vector<uint8_t> term(n), trunc(n), demos(n);
     for (int e = 0; e < n; ++e) {
       actions[2 * e] = float(rng.Uniform(-1, 1));
       actions[2 * e + 1] = float(rng.Uniform(-1, 1));
       rewards[e] = float(rng.Uniform(-5, 5));
       term[e] = rng.Below(10) == 0;
       trunc[e] = !term[e] && rng.Below(15) == 0;
+      demos[e] = rng.Below(3) == 0;
     }
     obs.Fill(rng);
     fin.Fill(rng);
     replay.Add(actions.data(), rewards.data(), term.data(), trunc.data(), obs.view(), fin.view(),
-               nullptr);
+               nullptr, demos.data());
     for (int e = 0; e < n; ++e) {
       const bool ended = term[e] || trunc[e];
       const RandomObs& nx = ended ? fin : obs;
@@ -108,6 +110,7 @@ TEST(ReplayTest, StoresTransitionsAndNextObservationsExactly) {
       x.a1 = actions[2 * e + 1];
       x.reward = rewards[e];
       x.terminated = term[e];
+      x.demo = demos[e];
       by_key[x.vec[0]] = expected.size();
       expected.push_back(x);
     }
@@ -138,6 +141,7 @@ TEST(ReplayTest, StoresTransitionsAndNextObservationsExactly) {
     EXPECT_EQ(batch.actions[size_t(2 * b + 1)], x.a1);
     EXPECT_EQ(batch.rewards[size_t(b)], x.reward);
     EXPECT_EQ(batch.terminated[size_t(b)], x.terminated);
+    EXPECT_EQ(batch.demos[size_t(b)], x.demo);
   }
   EXPECT_GT(seen.size(), 250u);  // uniform over 600: about 340 distinct in 500 draws
 }
@@ -226,9 +230,10 @@ TEST(ReplayTest, SaveLoadSamplesTheSameAndRefusesBadFiles) {
   for (int t = 0; t < 80; ++t) {
     const float actions[4] = {1, 2, 3, 4}, rewards[2] = {float(t), -float(t)};
     const uint8_t term[2] = {uint8_t(t % 9 == 0), 0}, trunc[2] = {0, 0};
+    const uint8_t demos[2] = {uint8_t(t % 4 == 0), 1};
     obs.Fill(rng);
     fin.Fill(rng);
-    a.Add(actions, rewards, term, trunc, obs.view(), fin.view(), nullptr);
+    a.Add(actions, rewards, term, trunc, obs.view(), fin.view(), nullptr, demos);
   }
   a.Save(dir / "r.h5");
   ReplayBuffer b(config, spec, 2);
@@ -241,6 +246,8 @@ TEST(ReplayTest, SaveLoadSamplesTheSameAndRefusesBadFiles) {
   EXPECT_EQ(x.next_ped_maps, y.next_ped_maps);
   EXPECT_EQ(x.next_vector_obs, y.next_vector_obs);
   EXPECT_EQ(x.rewards, y.rewards);
+  EXPECT_EQ(x.demos, y.demos);
+  EXPECT_NE(std::count(x.demos.begin(), x.demos.end(), 1), 0);
 
   // Another capacity: refused, naming it.
   ReplayConfig other = config;

@@ -374,6 +374,66 @@ TEST(SacTest, TerminalTransitionsDoNotBootstrap) {
   EXPECT_DOUBLE_EQ(no_future.Update(batch).critic, l1);
 }
 
+// A one-step task (every transition terminal): reward 1 - |a - best|^2. Half the batch holds
+// demonstrations of `demo`, the other half uniform random actions, so the critic learns where
+// the reward is. Returns the distance of the mean action to `best` after `updates` updates and
+// the mean fraction of the batch the cloning term pulled over the last 50.
+std::pair<double, double> TrainOnDemonstrations(double bc_weight, const float demo[2],
+                                                int updates) {
+  const ObsSpec spec{0, 3};
+  const float best[2] = {0.8f, -0.6f};
+  ReplayBatch batch;
+  batch.Resize(256, spec);
+  Rng rng(5);
+  for (int b = 0; b < batch.size; ++b) {
+    for (int k = 0; k < 3; ++k) batch.vector_obs[size_t(3 * b + k)] = 0.1f * float(k + 1);
+    batch.next_vector_obs = batch.vector_obs;
+    const bool is_demo = b % 2 == 0;
+    for (int k = 0; k < 2; ++k)
+      batch.actions[size_t(2 * b + k)] = is_demo ? demo[k] : float(rng.Uniform(-1, 1));
+    const float d0 = batch.actions[size_t(2 * b)] - best[0];
+    const float d1 = batch.actions[size_t(2 * b + 1)] - best[1];
+    batch.rewards[size_t(b)] = 1.f - d0 * d0 - d1 * d1;
+    batch.terminated[size_t(b)] = 1;
+    batch.demos[size_t(b)] = is_demo;
+  }
+  batch.next_vector_obs = batch.vector_obs;
+  SacConfig c = SmallConfig();
+  c.bc_weight = bc_weight;
+  SacLearner learner(c, spec);
+  double pulled = 0;
+  for (int i = 0; i < updates; ++i) {
+    const SacLosses l = learner.Update(batch);
+    if (i >= updates - 50) pulled += l.bc_rows / 50;
+  }
+  float a[2];
+  learner.Act(batch.obs(), 1, true, a);
+  return {std::hypot(a[0] - best[0], a[1] - best[1]), pulled};
+}
+
+TEST(SacTest, BehaviourCloningFollowsOnlyDemonstrationsTheCriticRatesHigher) {
+  ApplyTorchThreads(1);
+  const float good[2] = {0.8f, -0.6f}, bad[2] = {-0.8f, 0.6f};
+  const int updates = 150;
+  const auto [plain, plain_pulled] = TrainOnDemonstrations(0.0, good, updates);
+  const auto [cloned, cloned_pulled] = TrainOnDemonstrations(1.0, good, updates);
+  const auto [strong, strong_pulled] = TrainOnDemonstrations(10.0, good, updates);
+  const auto [filtered, bad_pulled] = TrainOnDemonstrations(10.0, bad, updates);
+  std::printf("distance to the best action after %d updates: plain %.3f, cloned %.3f (pulled "
+              "%.3f), x10 %.3f (pulled %.3f), bad demonstrations x10 %.3f (pulled %.3f)\n",
+              updates, plain, cloned, cloned_pulled, strong, strong_pulled, filtered, bad_pulled);
+  // Good demonstrations (half the batch): the critic rates them above the mean action, so they
+  // are all pulled, and the mean action gets there sooner than by the critic's gradient alone
+  // (the entropy term holds it back from the edge of the squashed range).
+  EXPECT_EQ(plain_pulled, 0.0);
+  EXPECT_GT(cloned_pulled, 0.4);
+  EXPECT_LT(cloned, 0.8 * plain);
+  EXPECT_LT(strong, 0.5 * plain);
+  // Bad ones: rated below the policy's action, so not followed even at 10x the weight.
+  EXPECT_LT(bad_pulled, 0.02);
+  EXPECT_LT(filtered, 1.5 * plain + 0.05);
+}
+
 TEST(SacTest, EncodersRunOnMaps) {
   ApplyTorchThreads(1);
   const ObsSpec spec{100, kVectorObsSize};

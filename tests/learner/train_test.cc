@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <fstream>
@@ -164,20 +165,50 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   // (read back from the checkpoint), and nowhere else: no reward of the env is below -20.
   cfg.train.takeover = "straight";
   cfg.checkpoint.replay = true;
+  // The steps the teacher drove are the replay's demonstrations (flag bit 4); the penalised
+  // step is the policy's own. With train.bc_demos=teachers the straight slot's steps are too.
+  int64_t takeover_demos = 0;
   for (double penalty : {0.0, -100.0}) {
     cfg.train.takeover_penalty = penalty;
+    cfg.learner.bc_weight = penalty != 0 ? 1.0 : 0.0;
     RunTraining(cfg, options);
-    const int64_t takeovers = ReadMetrics(dir).back()["takeovers"].get<int64_t>();
-    const std::vector<float> rewards =
-        h5::File::Open(Latest(dir) / "replay.h5").Read<float>("rewards");
-    int64_t penalised = 0;
-    for (float r : rewards) penalised += r < -50.0f;
+    const auto metrics = ReadMetrics(dir);
+    const int64_t takeovers = metrics.back()["takeovers"].get<int64_t>();
+    EXPECT_EQ(metrics.back().contains("bc_rows"), penalty != 0);
+    const h5::File replay = h5::File::Open(Latest(dir) / "replay.h5");
+    const std::vector<float> rewards = replay.Read<float>("rewards");
+    const std::vector<uint8_t> flags = replay.Read<uint8_t>("flags");
+    ASSERT_EQ(rewards.size(), flags.size());
+    int64_t penalised = 0, demos = 0;
+    for (size_t i = 0; i < rewards.size(); ++i) {
+      penalised += rewards[i] < -50.0f;
+      demos += (flags[i] & 4) != 0;
+      if (rewards[i] < -50.0f) EXPECT_EQ(flags[i] & 4, 0);
+    }
     EXPECT_EQ(penalised, penalty != 0 ? takeovers : 0) << "penalty " << penalty;
     EXPECT_GT(takeovers, 0);
+    EXPECT_GE(demos, takeovers);
+    takeover_demos = demos;
     fs::remove_all(dir);
   }
+  cfg.train.bc_demos = "teachers";
+  RunTraining(cfg, options);
+  {
+    const std::vector<uint8_t> flags =
+        h5::File::Open(Latest(dir) / "replay.h5").Read<uint8_t>("flags");
+    const auto demos = std::count_if(flags.begin(), flags.end(), [](uint8_t f) { return f & 4; });
+    // One straight slot, 150 steps after the warm-up.
+    EXPECT_GE(demos, takeover_demos + 140);
+    fs::remove_all(dir);
+  }
+  cfg.train.bc_demos = "takeovers";
   cfg.checkpoint.replay = false;
   cfg.train.takeover_penalty = 0;
+  // Cloning with no teacher to clone is refused.
+  cfg.train.takeover_steps = 0;
+  EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
+  cfg.train.takeover_steps = 20;
+  cfg.learner.bc_weight = 0;
   cfg.train.takeover = "push";
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
   cfg.train.takeover = "straight";
