@@ -84,10 +84,11 @@ std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const Worl
   if (spec == "random" || spec == "straight")
     return std::make_unique<TrivialLocalPolicy>(ParseTrivialPolicy(spec), spec, seed);
   if (spec == "dwa") return MakeDwaPolicy(DwaConfig{}, config);
-  if (spec.rfind("yield:", 0) == 0) {
+  const bool aside = spec.rfind("aside:", 0) == 0;
+  if (aside || spec.rfind("yield:", 0) == 0) {
     TakeoverConfig tc;
     tc.stall_steps = 50;
-    tc.mode = TakeoverMode::kYield;
+    tc.mode = aside ? TakeoverMode::kAside : TakeoverMode::kYield;
     tc.straight_fallback = false;
     return MakeYieldRecovery(MakeLocalPolicy(spec.substr(6), config, seed), tc);
   }
@@ -107,7 +108,7 @@ std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const Worl
   }
   throw UsageError("local planner '" + spec +
                    "' is not one of: random, straight, dwa, sac:<checkpoint>, "
-                   "sac-sample:<checkpoint>, yield:<one of these>");
+                   "sac-sample:<checkpoint>, yield:<one of these>, aside:<one of these>");
 }
 
 }  // namespace socnav

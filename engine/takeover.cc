@@ -18,7 +18,28 @@ constexpr double kArrived = 0.15;     // m from the yield's target: there
 TakeoverMode ParseTakeoverMode(const std::string& name, const std::string& key) {
   if (name == "straight") return TakeoverMode::kStraight;
   if (name == "yield") return TakeoverMode::kYield;
-  throw ConfigError("config: " + key + " is '" + name + "', not one of: straight, yield");
+  if (name == "aside") return TakeoverMode::kAside;
+  throw ConfigError("config: " + key + " is '" + name + "', not one of: straight, yield, aside");
+}
+
+YieldScene YieldSceneOf(const BatchEnv& env, int e) {
+  YieldScene scene;
+  const RobotState& r = env.robot(e);
+  const CrowdState& c = env.crowd();
+  double best = 1e18;
+  for (int i = 1; i < env.capacity(); ++i) {  // slot 0 is the robot's
+    const int k = c.Slot(e, i);
+    if (!c.active[k]) continue;
+    const double d = std::hypot(r.x - c.px[k], r.y - c.py[k]);
+    if (d >= best) continue;
+    best = d;
+    scene.ped_x = c.px[k];
+    scene.ped_y = c.py[k];
+    scene.ped_dx = c.pref_vx[k];
+    scene.ped_dy = c.pref_vy[k];
+    scene.map = &env.map_of(e);
+  }
+  return scene;
 }
 
 void DriveToPoint(const RobotState& robot, double tx, double ty, float* action) {
@@ -50,7 +71,65 @@ void Takeover::Reset(int e, const RobotState& r) {
   s.trail_len = 1;
 }
 
-void Takeover::StartYield(const RobotState& r, Slot& s) {
+bool Takeover::AsideTarget(const RobotState& r, const YieldScene& scene, double* tx,
+                           double* ty) const {
+  // The pedestrian's way: the ray from it along its preferred velocity, or towards the robot
+  // when it has none (it is waiting to come through).
+  double ux = scene.ped_dx, uy = scene.ped_dy;
+  double un = std::hypot(ux, uy);
+  if (un < 1e-6) {
+    ux = r.x - scene.ped_x;
+    uy = r.y - scene.ped_y;
+    un = std::hypot(ux, uy);
+  }
+  if (un < 1e-6) return false;
+  ux /= un;
+  uy /= un;
+  const OccupancyGrid& g = scene.map->grid;
+  auto free = [&](double x, double y) {
+    int cx, cy;
+    return g.WorldToCell(x, y, &cx, &cy) && scene.map->inflated_free[size_t(g.Index(cx, cy))];
+  };
+  // Distance from (x, y) to the way (the ray, not the whole line: behind the pedestrian is
+  // out of its way).
+  auto off_way = [&](double x, double y) {
+    const double t = std::max(0.0, (x - scene.ped_x) * ux + (y - scene.ped_y) * uy);
+    return std::hypot(x - scene.ped_x - t * ux, y - scene.ped_y - t * uy);
+  };
+  // The nearest candidate (rings of 0.3 m, 24 bearings) clear of the way, reachable in a
+  // straight free line and not closer to the pedestrian than the robot is now.
+  const double now = std::hypot(r.x - scene.ped_x, r.y - scene.ped_y);
+  constexpr int kBearings = 24;
+  for (double d = 0.3; d <= 2.0 + 1e-9; d += 0.3) {
+    double best = -1;
+    for (int k = 0; k < kBearings; ++k) {
+      const double a = 2 * M_PI * k / kBearings;
+      const double x = r.x + d * std::cos(a), y = r.y + d * std::sin(a);
+      const double clear = off_way(x, y);
+      if (clear < config_.yield_aside_clear_m || clear <= best) continue;
+      if (std::hypot(x - scene.ped_x, y - scene.ped_y) < now) continue;
+      bool reachable = true;
+      for (double t = 0.1; t < d + 1e-9 && reachable; t += 0.1)
+        reachable = free(r.x + t * std::cos(a), r.y + t * std::sin(a));
+      if (!reachable) continue;
+      best = clear;
+      *tx = x;
+      *ty = y;
+    }
+    if (best >= 0) return true;
+  }
+  return false;
+}
+
+void Takeover::StartYield(const RobotState& r, Slot& s, const YieldScene* scene) {
+  s.phase = Phase::kBack;
+  s.yield_steps = 0;
+  ++yields_;
+  if (config_.mode == TakeoverMode::kAside && scene && scene->map &&
+      AsideTarget(r, *scene, &s.tx, &s.ty)) {
+    // The trail is kept: the robot has not driven back over it.
+    return;
+  }
   // Walk back along the trail from the robot until yield_back_m of path lies behind; the points
   // after the target are dropped, as the robot is about to drive back over them.
   double walked = 0, px = r.x, py = r.y;
@@ -64,13 +143,10 @@ void Takeover::StartYield(const RobotState& r, Slot& s) {
   s.tx = s.trail_x[k];
   s.ty = s.trail_y[k];
   s.trail_len = k + 1;
-  s.phase = Phase::kBack;
-  s.yield_steps = 0;
-  ++yields_;
 }
 
 bool Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool ended,
-                       bool eligible) {
+                       bool eligible, const YieldScene* scene) {
   if (config_.stall_steps <= 0) return false;
   Slot& s = slots_[size_t(e)];
   if (ended) {
@@ -104,8 +180,8 @@ bool Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool en
   if (std::hypot(r.x - s.ax, r.y - s.ay) > kStallRadius) {
     Anchor(r, s);
   } else if (eligible && ++s.steps >= config_.stall_steps) {
-    if (config_.mode == TakeoverMode::kYield && nearest_ped_m <= config_.yield_radius_m) {
-      StartYield(r, s);
+    if (config_.mode != TakeoverMode::kStraight && nearest_ped_m <= config_.yield_radius_m) {
+      StartYield(r, s, scene);
       return true;
     }
     if (!config_.straight_fallback) {
@@ -158,7 +234,10 @@ class YieldRecovery : public LocalPolicy {
         serials_[size_t(e)] = serial;
         takeover_->Reset(e, env.robot(e));
       } else {
-        takeover_->Observe(e, env.robot(e), env.NearestPedestrianDistance(e), false, true);
+        YieldScene scene;
+        if (config_.mode == TakeoverMode::kAside) scene = YieldSceneOf(env, e);
+        takeover_->Observe(e, env.robot(e), env.NearestPedestrianDistance(e), false, true,
+                           &scene);
       }
     }
     inner_->Act(env, step);
@@ -168,7 +247,9 @@ class YieldRecovery : public LocalPolicy {
         takeover_->Act(e, env.robot(e), env.vector_obs() + size_t(e) * kVectorObsSize,
                        a + 2 * size_t(e));
   }
-  std::string name() const override { return "yield:" + inner_->name(); }
+  std::string name() const override {
+    return (config_.mode == TakeoverMode::kAside ? "aside:" : "yield:") + inner_->name();
+  }
 
  private:
   std::unique_ptr<LocalPolicy> inner_;

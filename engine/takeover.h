@@ -6,6 +6,9 @@
 //   yield     with a pedestrian near, the robot backs out along its own path, waits until the
 //             pedestrian has gone by, then hands back to the policy; a stall with no pedestrian
 //             near is handed to `straight` as above
+//   aside     as yield, but the robot steps out of the pedestrian's way, to the nearest free
+//             point at least yield_aside_clear_m from the line the pedestrian wants to walk
+//             (its preferred velocity); where there is no such point it backs as yield does
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -15,9 +18,9 @@
 
 namespace socnav {
 
-enum class TakeoverMode { kStraight, kYield };
+enum class TakeoverMode { kStraight, kYield, kAside };
 
-// "straight" or "yield"; ConfigError naming `key` otherwise.
+// "straight", "yield" or "aside"; ConfigError naming `key` otherwise.
 TakeoverMode ParseTakeoverMode(const std::string& name, const std::string& key);
 
 struct TakeoverConfig {
@@ -29,7 +32,19 @@ struct TakeoverConfig {
   int yield_max_steps = 40;       // or until the yield has lasted this long
   bool straight_fallback = true;  // a stall with no pedestrian near goes to `straight` (else
                                   // the count starts again)
+  double yield_aside_clear_m = 1.1;  // aside: this far from the pedestrian's line (two ORCA
+                                     // radii and a margin)
 };
+
+// What the `aside` yield needs to know: the nearest pedestrian, where it wants to go, and where
+// the robot's centre may be. Without a map the yield backs along the path.
+struct YieldScene {
+  double ped_x = 0, ped_y = 0;
+  double ped_dx = 0, ped_dy = 0;      // its preferred velocity (0, 0: none)
+  const PlanningMap* map = nullptr;  // inflated_free: where the robot may stand
+};
+// The scene of env e's robot (map null when the env has no active pedestrian).
+YieldScene YieldSceneOf(const BatchEnv& env, int e);
 
 // One vector of both actions for a unicycle heading for (tx, ty): forwards when the point is
 // ahead, backwards when it is behind, turning so that the end in front (or behind) faces it and
@@ -44,8 +59,10 @@ class Takeover {
   void Reset(int e, const RobotState& robot);
   // After a step of slot e: `ended` (its episode ended; `robot` is the new start pose) or
   // progress re-anchors; a stall of an `eligible` slot hands it to the teacher (returns true on
-  // that step). `nearest_ped_m`: BatchEnv::NearestPedestrianDistance after the step.
-  bool Observe(int e, const RobotState& robot, double nearest_ped_m, bool ended, bool eligible);
+  // that step). `nearest_ped_m`: BatchEnv::NearestPedestrianDistance after the step; `scene`
+  // (YieldSceneOf), read only by the `aside` mode when a yield starts (null: back instead).
+  bool Observe(int e, const RobotState& robot, double nearest_ped_m, bool ended, bool eligible,
+               const YieldScene* scene = nullptr);
   // If the teacher drives slot e, writes its two actions and returns true. `vector_obs`: the
   // slot's observation (kVectorObsSize floats), for `straight`.
   bool Act(int e, const RobotState& robot, const float* vector_obs, float* action) const;
@@ -68,7 +85,9 @@ class Takeover {
     int trail_len = 0;      // points in use; the newest at trail_len - 1
   };
   void Anchor(const RobotState& r, Slot& s);
-  void StartYield(const RobotState& r, Slot& s);
+  void StartYield(const RobotState& r, Slot& s, const YieldScene* scene);
+  // The aside target for a robot at r; false when no free point is clear of the way.
+  bool AsideTarget(const RobotState& r, const YieldScene& scene, double* tx, double* ty) const;
 
   TakeoverConfig config_;
   std::vector<Slot> slots_;
@@ -77,6 +96,7 @@ class Takeover {
 
 // The local planner "yield:<inner>" (MakeLocalPolicy): `inner` drives, and a stall of 50 steps
 // with a pedestrian within 1.3 m yields as above; a stall with none near is left to `inner`.
+// "aside:<inner>" the same with the `aside` mode.
 // A recovery behaviour for evaluation, and a measure of what yielding would resolve.
 std::unique_ptr<LocalPolicy> MakeYieldRecovery(std::unique_ptr<LocalPolicy> inner,
                                                const TakeoverConfig& config);

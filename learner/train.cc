@@ -512,6 +512,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
   tc.yield_back_m = cfg.train.yield_back_m;
   tc.yield_clear_m = cfg.train.yield_clear_m;
   tc.yield_max_steps = cfg.train.yield_max_steps;
+  tc.yield_aside_clear_m = cfg.train.yield_aside_clear_m;
   Takeover takeover(tc, n);
   std::vector<float> penalised;  // the step's rewards with train.takeover_penalty added
   std::vector<float> actions(size_t(n) * 2);
@@ -618,8 +619,10 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       if (tc.stall_steps > 0) {
         for (int e = sampled; e < n; ++e) {
           if (!is_mean(e)) continue;
+          YieldScene scene;
+          if (tc.mode == TakeoverMode::kAside) scene = YieldSceneOf(*env, e);
           const bool taken = takeover.Observe(e, env->robot(e), env->NearestPedestrianDistance(e),
-                                              term[e] || trunc[e], !warm);
+                                              term[e] || trunc[e], !warm, &scene);
           if (taken && cfg.train.takeover_penalty != 0) {
             if (stored_rw == rw) {
               penalised.assign(rw, rw + n);
@@ -713,7 +716,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         if (straight_rows > 0) slots("straight", interval_straight);
         if (cfg.train.takeover_steps > 0) {
           j["takeovers"] = takeover.takeovers();
-          if (tc.mode == TakeoverMode::kYield) j["yields"] = takeover.yields();
+          if (tc.mode != TakeoverMode::kStraight) j["yields"] = takeover.yields();
         }
         j["critic_loss"] = NumOrNull(ls.critic, ls.n);
         j["actor_loss"] = NumOrNull(ls.actor, ls.n);

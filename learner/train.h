@@ -67,13 +67,15 @@ struct TrainLoopConfig {
   // Who drives a stalled slot (engine/takeover.h): `straight` pushes on to the end of the
   // episode; `yield`, when the nearest pedestrian is within yield_radius_m, backs the robot
   // yield_back_m along its own path, waits there until that pedestrian is yield_clear_m away
-  // (at most yield_max_steps in all) and hands back to the policy.
+  // (at most yield_max_steps in all) and hands back to the policy; `aside`, as yield, steps to
+  // the nearest free point yield_aside_clear_m off the pedestrian's way when there is one.
   // The defaults are the teacher's own (engine/takeover.h).
   std::string takeover = "straight";
   double yield_radius_m = TakeoverConfig{}.yield_radius_m;
   double yield_back_m = TakeoverConfig{}.yield_back_m;
   double yield_clear_m = TakeoverConfig{}.yield_clear_m;
   int yield_max_steps = TakeoverConfig{}.yield_max_steps;
+  double yield_aside_clear_m = TakeoverConfig{}.yield_aside_clear_m;
   // Added to the reward of the transition on which a teacher takes a slot over (0: none): with
   // it the teacher's rescue does not make stalling look free to the critic.
   double takeover_penalty = 0.0;
@@ -108,6 +110,7 @@ struct TrainLoopConfig {
     v.Field("yield_back_m", yield_back_m, Range{0.0, 100.0});
     v.Field("yield_clear_m", yield_clear_m, Range{0.0, 100.0});
     v.Field("yield_max_steps", yield_max_steps, Range{1, 1e9});
+    v.Field("yield_aside_clear_m", yield_aside_clear_m, Range{0.0, 100.0});
     v.Field("takeover_penalty", takeover_penalty, Range{-1000.0, 1000.0});
     v.Field("bc_demos", bc_demos, OneOf{{"takeovers", "teachers"}});
     v.Field("log_interval", log_interval, Range{1, 1e12});

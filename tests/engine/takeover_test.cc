@@ -48,6 +48,7 @@ TEST(DriveToPointTest, ReachesPointsAheadForwardsAndBehindBackwards) {
 TEST(TakeoverTest, ParsesModesAndRefusesOthers) {
   EXPECT_EQ(ParseTakeoverMode("straight", "k"), TakeoverMode::kStraight);
   EXPECT_EQ(ParseTakeoverMode("yield", "k"), TakeoverMode::kYield);
+  EXPECT_EQ(ParseTakeoverMode("aside", "k"), TakeoverMode::kAside);
   EXPECT_THROW(ParseTakeoverMode("push", "train.takeover"), ConfigError);
 }
 
@@ -112,6 +113,58 @@ TEST(TakeoverTest, YieldBacksAlongThePathWaitsThenHandsBack) {
   Stall(t, r, 1.0, c.stall_steps);
   EXPECT_TRUE(t.driving(0));
   EXPECT_EQ(t.yields(), 2);
+}
+
+// A free room 8 x 6 m (origin at 0, 0), or a corridor 1.2 m wide along y = 3 through it.
+PlanningMap Room(bool corridor) {
+  OccupancyGrid g(80, 60, 0.1, MapOrigin{0, 0, 0}, Cell::kOccupied);
+  for (int y = 1; y < 59; ++y)
+    for (int x = 1; x < 79; ++x)
+      if (!corridor || std::abs((y + 0.5) * 0.1 - 3.0) < 0.6) g.set(x, y, Cell::kFree);
+  return BuildPlanningMap(g, 0.25);
+}
+
+TEST(TakeoverTest, AsideStepsOutOfThePedestriansWayOrBacksWhereThereIsNoRoom) {
+  for (const bool corridor : {false, true}) {
+    const PlanningMap map = Room(corridor);
+    TakeoverConfig c = YieldConfig();
+    c.mode = TakeoverMode::kAside;
+    Takeover t(c, 1);
+    RobotState r;
+    r.x = 1.0;
+    r.y = 3.0;
+    t.Reset(0, r);
+    DriveForward(t, r, 3.1);  // to x = 4.1
+    const double stall_x = r.x;
+    // A pedestrian 1 m ahead that wants to walk on along -x, through the robot.
+    YieldScene scene;
+    scene.ped_x = r.x + 1.0;
+    scene.ped_y = 3.0;
+    scene.ped_dx = -1.0;
+    scene.map = &map;
+    for (int i = 0; i < c.stall_steps; ++i) t.Observe(0, r, 1.0, false, true, &scene);
+    ASSERT_TRUE(t.driving(0));
+    EXPECT_EQ(t.yields(), 1);
+    float a[2];
+    for (int steps = 0; steps < 80; ++steps) {
+      ASSERT_TRUE(t.Act(0, r, nullptr, a));
+      if (a[0] == 0.0f && a[1] == 0.0f) break;  // there: waiting
+      Move(r, a);
+      int cx, cy;
+      ASSERT_TRUE(map.grid.WorldToCell(r.x, r.y, &cx, &cy));
+      EXPECT_TRUE(map.inflated_free[size_t(map.grid.Index(cx, cy))]) << r.x << "," << r.y;
+      t.Observe(0, r, 1.0, false, true, &scene);
+    }
+    if (!corridor) {
+      // Beside the way (1.1 m off it), about as far from where it stalled.
+      EXPECT_GE(std::abs(r.y - 3.0), c.yield_aside_clear_m - 0.15) << r.x << "," << r.y;
+      EXPECT_LT(std::hypot(r.x - stall_x, r.y - 3.0), 1.5);
+    } else {
+      // No point beside the way: it backs along its path, as `yield` does.
+      EXPECT_NEAR(stall_x - r.x, c.yield_back_m, 0.2);
+      EXPECT_NEAR(r.y, 3.0, 1e-6);
+    }
+  }
 }
 
 TEST(TakeoverTest, YieldHandsBackAfterItsStepLimit) {
@@ -241,6 +294,15 @@ TEST(YieldRecoveryTest, BacksOnlyRobotsStalledNearAPedestrian) {
   EXPECT_GT(left_alone_far, 0);
   // By name, around any planner.
   EXPECT_EQ(MakeLocalPolicy("yield:straight", c, 0)->name(), "yield:straight");
+  EXPECT_EQ(MakeLocalPolicy("aside:straight", c, 0)->name(), "aside:straight");
+  // The aside yield's scene is the nearest pedestrian's, on the env's own map.
+  for (int e = 0; e < kEnvs; ++e) {
+    const YieldScene scene = YieldSceneOf(env, e);
+    const RobotState& r = env.robot(e);
+    ASSERT_EQ(scene.map, &env.map_of(e));
+    EXPECT_NEAR(std::hypot(r.x - scene.ped_x, r.y - scene.ped_y),
+                env.NearestPedestrianDistance(e), 1e-4);
+  }
   EXPECT_THROW(MakeLocalPolicy("yield:nope", c, 0), UsageError);
   std::printf("yield recovery: %d of %d robots backed, %d left alone\n", backed, kEnvs, left_alone_far);
 }
