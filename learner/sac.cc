@@ -219,6 +219,9 @@ nn::Sequential Mlp(int64_t in, const std::vector<int>& hidden, int64_t out) {
     in = h;
   }
   if (out > 0) s->push_back(nn::Linear(in, out));
+  // No hidden layers and no output (the actor's trunk with learner.hidden: []): the identity,
+  // as an empty Sequential cannot run forward.
+  if (s->is_empty()) s->push_back(nn::Identity());
   return s;
 }
 
@@ -819,6 +822,35 @@ void SacLearner::Save(const std::filesystem::path& path) const {
 }
 void SacLearner::Load(const std::filesystem::path& path) {
   impl_->Deserialize(ReadFile(path), path.string());
+}
+
+void AverageCheckpoints(const std::vector<std::filesystem::path>& inputs,
+                        const std::filesystem::path& out) {
+  if (inputs.empty()) throw UsageError("average: no checkpoints given");
+  const ParsedCheckpoint first = ParseCheckpoint(ReadFile(inputs[0]), inputs[0].string());
+  std::vector<std::unique_ptr<SacLearner>> learners;
+  for (const auto& path : inputs) {
+    learners.push_back(std::make_unique<SacLearner>(first.config, first.spec));
+    learners.back()->Load(path);
+  }
+  auto modules = [](SacLearner::Impl& m) {
+    return std::vector<nn::Module*>{m.encoder.get(), m.target_encoder.get(), m.actor.ptr().get(),
+                                    m.critic.ptr().get(), m.target_critic.ptr().get()};
+  };
+  SacLearner& result = *learners.back();
+  const std::vector<nn::Module*> into = modules(*result.impl_);
+  torch::NoGradGuard guard;
+  for (size_t k = 0; k < into.size(); ++k) {
+    std::vector<Tensor> dst = into[k]->parameters();
+    std::vector<Tensor> mean;
+    for (const auto& t : dst) mean.push_back(torch::zeros_like(t));
+    for (auto& l : learners) {
+      const std::vector<Tensor> p = modules(*l->impl_)[k]->parameters();
+      for (size_t i = 0; i < p.size(); ++i) mean[i].add_(p[i], 1.0 / double(learners.size()));
+    }
+    for (size_t i = 0; i < dst.size(); ++i) dst[i].copy_(mean[i]);
+  }
+  result.Save(out);
 }
 
 int64_t SacLearner::updates() const { return impl_->updates; }

@@ -36,6 +36,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "learner/config.h"
 #include "learner/replay.h"
@@ -88,6 +89,14 @@ class SacPolicy {
   std::unique_ptr<Impl> impl_;
 };
 
+// Weight averaging over checkpoints of one run (stochastic weight averaging, as in Izmailov et
+// al. 2018): every network weight (encoder, actor, critics, targets) is the mean over
+// `inputs`; the rest (optimisers, alpha, counters) is the last input's. `inputs` must share
+// one architecture (Load says what differs otherwise). Written atomically to `out`, a learner
+// checkpoint that `sac:` and --resume read.
+void AverageCheckpoints(const std::vector<std::filesystem::path>& inputs,
+                        const std::filesystem::path& out);
+
 class SacLearner {
  public:
   // Resets torch's global seed to config.seed to draw the initial weights. Throws ConfigError
@@ -127,6 +136,8 @@ class SacLearner {
   std::map<std::string, int64_t>& counters();
 
  private:
+  friend void AverageCheckpoints(const std::vector<std::filesystem::path>&,
+                                 const std::filesystem::path&);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

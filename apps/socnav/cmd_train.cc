@@ -1,10 +1,12 @@
 // `socnav train <config.yaml> [key=value ...] [--out DIR] [--budget-steps N]
-// [--budget-minutes M] [--resume] [--quiet]`: SAC training (learner/train.h). Torch-free.
+// [--budget-minutes M] [--resume] [--quiet]`: SAC training (learner/train.h), and
+// `socnav average CKPT... --out FILE`: weight averaging over checkpoints. Torch-free.
 #include <csignal>
 #include <cstdio>
 
 #include "apps/socnav/commands.h"
 #include "core/error.h"
+#include "learner/sac.h"
 #include "learner/train.h"
 
 namespace socnav::cli {
@@ -56,9 +58,37 @@ int RunTrainCommand(const TrainArgs& args) {
   return 0;
 }
 
+struct AverageArgs {
+  std::vector<std::string> inputs;  // learner.ckpt files, or checkpoint folders holding one
+  std::string out;
+};
+
+int RunAverageCommand(const AverageArgs& args) {
+  std::vector<std::filesystem::path> inputs;
+  for (const auto& in : args.inputs) {
+    std::filesystem::path p(in);
+    if (std::filesystem::is_directory(p)) p /= "learner.ckpt";
+    if (!std::filesystem::is_regular_file(p)) throw InputError(p.string(), "no such checkpoint");
+    inputs.push_back(p);
+  }
+  AverageCheckpoints(inputs, args.out);
+  std::printf("average: %zu checkpoints -> %s\n", inputs.size(), args.out.c_str());
+  return 0;
+}
+
 }  // namespace
 
 void AddTrainCommand(CLI::App& root, Runner* run) {
+  {
+    auto avg = std::make_shared<AverageArgs>();
+    CLI::App* cmd = root.add_subcommand(
+        "average", "average the weights of checkpoints of one run into one (sac:<out> reads it)");
+    cmd->add_option("checkpoints", avg->inputs,
+                    "learner checkpoints (files, or run checkpoint folders)")
+        ->required();
+    cmd->add_option("--out", avg->out, "the averaged checkpoint")->required();
+    cmd->callback([avg, run] { *run = [avg] { return RunAverageCommand(*avg); }; });
+  }
   auto args = std::make_shared<TrainArgs>();
   CLI::App* cmd = root.add_subcommand("train", "train the SAC local planner (runs/<name>/)");
   cmd->add_option("args", args->positional,

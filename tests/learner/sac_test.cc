@@ -280,6 +280,48 @@ TEST(SacTest, SaveLoadGivesIdenticalActionsAndNextLosses) {
   std::filesystem::remove_all(dir);
 }
 
+// With no hidden layers the actor's mean is linear in its weights, so the average of two
+// checkpoints acts with the average of their pre-tanh means.
+TEST(SacTest, AverageCheckpointsAveragesTheWeights) {
+  ApplyTorchThreads(1);
+  const auto dir = testing::TempDir("sac_avg");
+  const ObsSpec spec{0, 5};
+  SacConfig c = SmallConfig();
+  c.hidden = {};
+  SacLearner a(c, spec);
+  c.seed = 2;
+  SacLearner b(c, spec);
+  a.Save(dir / "a.ckpt");
+  b.Save(dir / "b.ckpt");
+  AverageCheckpoints({dir / "a.ckpt", dir / "b.ckpt"}, dir / "ab.ckpt");
+  auto ab = SacPolicy::FromCheckpoint(dir / "ab.ckpt");
+  ReplayBatch batch;
+  batch.Resize(4, spec);
+  Rng rng(3);
+  for (auto& v : batch.vector_obs) v = float(rng.Uniform(-1, 1));
+  std::vector<float> xa(8), xb(8), xab(8);
+  a.Act(batch.obs(), 4, true, xa.data());
+  b.Act(batch.obs(), 4, true, xb.data());
+  ab->Act(batch.obs(), 4, true, xab.data());
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_NE(xa[size_t(i)], xb[size_t(i)]);
+    EXPECT_NEAR(std::atanh(xab[size_t(i)]),
+                0.5 * (std::atanh(xa[size_t(i)]) + std::atanh(xb[size_t(i)])), 1e-4);
+  }
+  // Another architecture is refused, saying what differs.
+  SacConfig wide = SmallConfig();
+  SacLearner w(wide, spec);
+  w.Save(dir / "w.ckpt");
+  try {
+    AverageCheckpoints({dir / "a.ckpt", dir / "w.ckpt"}, dir / "aw.ckpt");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("hidden"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "aw.ckpt"));
+  std::filesystem::remove_all(dir);
+}
+
 // Collection with train.mean_action_fraction: the last rows act with the mean, the others
 // sample exactly as a plain sampling call with the same noise counter would.
 TEST(SacTest, MeanRowsActWithTheMeanAndLeaveTheOtherRowsAlone) {
