@@ -24,21 +24,14 @@ TakeoverMode ParseTakeoverMode(const std::string& name, const std::string& key) 
 
 YieldScene YieldSceneOf(const BatchEnv& env, int e) {
   YieldScene scene;
-  const RobotState& r = env.robot(e);
+  const int k = env.NearestPedestrian(e);
+  if (k < 0) return scene;
   const CrowdState& c = env.crowd();
-  double best = 1e18;
-  for (int i = 1; i < env.capacity(); ++i) {  // slot 0 is the robot's
-    const int k = c.Slot(e, i);
-    if (!c.active[k]) continue;
-    const double d = std::hypot(r.x - c.px[k], r.y - c.py[k]);
-    if (d >= best) continue;
-    best = d;
-    scene.ped_x = c.px[k];
-    scene.ped_y = c.py[k];
-    scene.ped_dx = c.pref_vx[k];
-    scene.ped_dy = c.pref_vy[k];
-    scene.map = &env.map_of(e);
-  }
+  scene.ped_x = c.px[k];
+  scene.ped_y = c.py[k];
+  scene.ped_dx = c.pref_vx[k];
+  scene.ped_dy = c.pref_vy[k];
+  scene.map = &env.map_of(e);
   return scene;
 }
 
@@ -121,14 +114,15 @@ bool Takeover::AsideTarget(const RobotState& r, const YieldScene& scene, double*
   return false;
 }
 
-void Takeover::StartYield(const RobotState& r, Slot& s, const YieldScene* scene) {
+void Takeover::StartYield(const RobotState& r, Slot& s,
+                          const std::function<YieldScene()>& scene) {
   s.phase = Phase::kBack;
   s.yield_steps = 0;
   ++yields_;
-  if (config_.mode == TakeoverMode::kAside && scene && scene->map &&
-      AsideTarget(r, *scene, &s.tx, &s.ty)) {
+  if (config_.mode == TakeoverMode::kAside && scene) {
+    const YieldScene here = scene();
     // The trail is kept: the robot has not driven back over it.
-    return;
+    if (here.map && AsideTarget(r, here, &s.tx, &s.ty)) return;
   }
   // Walk back along the trail from the robot until yield_back_m of path lies behind; the points
   // after the target are dropped, as the robot is about to drive back over them.
@@ -146,7 +140,7 @@ void Takeover::StartYield(const RobotState& r, Slot& s, const YieldScene* scene)
 }
 
 bool Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool ended,
-                       bool eligible, const YieldScene* scene) {
+                       bool eligible, const std::function<YieldScene()>& scene) {
   if (config_.stall_steps <= 0) return false;
   Slot& s = slots_[size_t(e)];
   if (ended) {
@@ -234,10 +228,8 @@ class YieldRecovery : public LocalPolicy {
         serials_[size_t(e)] = serial;
         takeover_->Reset(e, env.robot(e));
       } else {
-        YieldScene scene;
-        if (config_.mode == TakeoverMode::kAside) scene = YieldSceneOf(env, e);
         takeover_->Observe(e, env.robot(e), env.NearestPedestrianDistance(e), false, true,
-                           &scene);
+                           [&env, e] { return YieldSceneOf(env, e); });
       }
     }
     inner_->Act(env, step);

@@ -10,6 +10,7 @@
 //             point at least yield_aside_clear_m from the line the pedestrian wants to walk
 //             (its preferred velocity); where there is no such point it backs as yield does
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -60,9 +61,10 @@ class Takeover {
   // After a step of slot e: `ended` (its episode ended; `robot` is the new start pose) or
   // progress re-anchors; a stall of an `eligible` slot hands it to the teacher (returns true on
   // that step). `nearest_ped_m`: BatchEnv::NearestPedestrianDistance after the step; `scene`
-  // (YieldSceneOf), read only by the `aside` mode when a yield starts (null: back instead).
+  // gives the YieldScene (YieldSceneOf), called only by the `aside` mode when a yield starts
+  // (empty: back instead).
   bool Observe(int e, const RobotState& robot, double nearest_ped_m, bool ended, bool eligible,
-               const YieldScene* scene = nullptr);
+               const std::function<YieldScene()>& scene = {});
   // If the teacher drives slot e, writes its two actions and returns true. `vector_obs`: the
   // slot's observation (kVectorObsSize floats), for `straight`.
   bool Act(int e, const RobotState& robot, const float* vector_obs, float* action) const;
@@ -85,7 +87,7 @@ class Takeover {
     int trail_len = 0;      // points in use; the newest at trail_len - 1
   };
   void Anchor(const RobotState& r, Slot& s);
-  void StartYield(const RobotState& r, Slot& s, const YieldScene* scene);
+  void StartYield(const RobotState& r, Slot& s, const std::function<YieldScene()>& scene);
   // The aside target for a robot at r; false when no free point is clear of the way.
   bool AsideTarget(const RobotState& r, const YieldScene& scene, double* tx, double* ty) const;
 

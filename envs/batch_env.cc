@@ -192,14 +192,27 @@ void BatchEnv::Observe(int env) {
   s.nearest_visible_m = res.nearest_visible_dist_m;
 }
 
-double BatchEnv::NearestPedestrianDistance(int env) const {
+int BatchEnv::NearestPedestrian(int env) const {
   const RobotState& robot = robots_[env];
-  double d = 1e9;
+  double best = 1e9;
+  int nearest = -1;
   for (int i = 1; i < capacity_; ++i) {  // slot 0 is the robot's
     const int k = crowd_.Slot(env, i);
-    if (crowd_.active[k]) d = std::min(d, Dist(robot.x, robot.y, crowd_.px[k], crowd_.py[k]));
+    if (!crowd_.active[k]) continue;
+    const double d = Dist(robot.x, robot.y, crowd_.px[k], crowd_.py[k]);
+    if (d < best) {
+      best = d;
+      nearest = k;
+    }
   }
-  return d;
+  return nearest;
+}
+
+double BatchEnv::NearestPedestrianDistance(int env) const {
+  const int k = NearestPedestrian(env);
+  if (k < 0) return 1e9;
+  const RobotState& robot = robots_[env];
+  return Dist(robot.x, robot.y, crowd_.px[k], crowd_.py[k]);
 }
 
 bool BatchEnv::BrokenState(int env) const {

@@ -155,6 +155,8 @@ class BatchEnv {
   const RobotState& robot(int env) const { return robots_[env]; }
   // Centre distance from env's robot to its nearest active pedestrian, seen or not (1e9: none).
   double NearestPedestrianDistance(int env) const;
+  // That pedestrian's index into crowd() (CrowdState::Slot(env, i)); -1 when there is none.
+  int NearestPedestrian(int env) const;
   const PlanningMap& map_of(int env) const { return *maps_[slots_[env].scene]; }
   const PlanningMap& map(int scene) const { return *maps_[scene]; }
   const EpisodeRecord& record(int env) const { return slots_[env].record; }

@@ -607,7 +607,6 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
                                             &actions[2 * size_t(e)]);
           }
       }
-      if (warm) std::fill(demos.begin(), demos.end(), uint8_t(0));
       std::copy(actions.begin(), actions.end(), env->actions());
       env->Step();
       const float* rw = env->rewards();
@@ -619,10 +618,10 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       if (tc.stall_steps > 0) {
         for (int e = sampled; e < n; ++e) {
           if (!is_mean(e)) continue;
-          YieldScene scene;
-          if (tc.mode == TakeoverMode::kAside) scene = YieldSceneOf(*env, e);
-          const bool taken = takeover.Observe(e, env->robot(e), env->NearestPedestrianDistance(e),
-                                              term[e] || trunc[e], !warm, &scene);
+          const bool taken =
+              takeover.Observe(e, env->robot(e), env->NearestPedestrianDistance(e),
+                               term[e] || trunc[e], !warm,
+                               [&env, e] { return YieldSceneOf(*env, e); });
           if (taken && cfg.train.takeover_penalty != 0) {
             if (stored_rw == rw) {
               penalised.assign(rw, rw + n);

@@ -142,7 +142,8 @@ TEST(TakeoverTest, AsideStepsOutOfThePedestriansWayOrBacksWhereThereIsNoRoom) {
     scene.ped_y = 3.0;
     scene.ped_dx = -1.0;
     scene.map = &map;
-    for (int i = 0; i < c.stall_steps; ++i) t.Observe(0, r, 1.0, false, true, &scene);
+    const auto scene_of = [&scene] { return scene; };
+    for (int i = 0; i < c.stall_steps; ++i) t.Observe(0, r, 1.0, false, true, scene_of);
     ASSERT_TRUE(t.driving(0));
     EXPECT_EQ(t.yields(), 1);
     float a[2];
@@ -153,7 +154,7 @@ TEST(TakeoverTest, AsideStepsOutOfThePedestriansWayOrBacksWhereThereIsNoRoom) {
       int cx, cy;
       ASSERT_TRUE(map.grid.WorldToCell(r.x, r.y, &cx, &cy));
       EXPECT_TRUE(map.inflated_free[size_t(map.grid.Index(cx, cy))]) << r.x << "," << r.y;
-      t.Observe(0, r, 1.0, false, true, &scene);
+      t.Observe(0, r, 1.0, false, true, scene_of);
     }
     if (!corridor) {
       // Beside the way (1.1 m off it), about as far from where it stalled.

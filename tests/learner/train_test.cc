@@ -183,7 +183,9 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
     for (size_t i = 0; i < rewards.size(); ++i) {
       penalised += rewards[i] < -50.0f;
       demos += (flags[i] & 4) != 0;
-      if (rewards[i] < -50.0f) EXPECT_EQ(flags[i] & 4, 0);
+      if (rewards[i] < -50.0f) {
+        EXPECT_EQ(flags[i] & 4, 0);
+      }
     }
     EXPECT_EQ(penalised, penalty != 0 ? takeovers : 0) << "penalty " << penalty;
     EXPECT_GT(takeovers, 0);
