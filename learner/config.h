@@ -64,6 +64,9 @@ struct SacConfig {
   // manoeuvre far from it (backing away from a pedestrian) is otherwise never taken up.
   // 0: plain SAC.
   double bc_weight = 0.0;
+  // 0: bc_weight for the whole run. N: the weight falls linearly from bc_weight at update 0 to
+  // 0 at update N and stays off after (cloning for a fast start, then SAC alone).
+  int64_t bc_decay_updates = 0;
   RaysConfig rays;
   template <class V> void Visit(V& v) {
     v.Field("encoder", encoder, OneOf{{"rays", "cnn", "paper", "vector"}});
@@ -85,6 +88,7 @@ struct SacConfig {
     v.Field("log_std_max", log_std_max, Range{-50.0, 10.0});
     v.Field("freeze_encoder", freeze_encoder);
     v.Field("bc_weight", bc_weight, Range{0.0, 1e6});
+    v.Field("bc_decay_updates", bc_decay_updates, Range{0, 1e12});
     v.Field("rays", rays);
   }
 };

@@ -618,7 +618,13 @@ struct SacLearner::Impl {
     auto [pq1, pq2] = critic->forward(feat_d, pi);
     const Tensor actor_loss = (alpha * logp - torch::min(pq1, pq2)).mean();
     Tensor total_loss = actor_loss;
-    if (config.bc_weight > 0 &&
+    const double bc_weight =
+        config.bc_decay_updates > 0
+            ? config.bc_weight *
+                  std::max(0.0, 1.0 - double(updates) / double(config.bc_decay_updates))
+            : config.bc_weight;
+    out.bc_weight = bc_weight;
+    if (bc_weight > 0 &&
         std::find(batch.demos.begin(), batch.demos.end(), 1) != batch.demos.end()) {
       // Q-filtered behaviour cloning: pull tanh(mean) towards the demonstrations the critic
       // rates above it.
@@ -638,7 +644,7 @@ struct SacLearner::Impl {
       out.bc_rows = kept / double(b);
       if (kept > 0) {
         const Tensor bc = ((mean_a - action).pow(2).sum(1, true) * keep).sum() / kept;
-        total_loss = actor_loss + config.bc_weight * bc;
+        total_loss = actor_loss + bc_weight * bc;
         out.bc = bc.item<double>();
       }
     }

@@ -61,6 +61,7 @@ struct SacLosses {
   double bc = 0;         // learner.bc_weight: the mean squared distance on the rows it pulled
   double bc_rows = 0;    // the fraction of the batch it pulled (demonstrations the critic rated
                          // above the policy's mean action)
+  double bc_weight = 0;  // the cloning weight of this update (learner.bc_decay_updates)
 };
 
 // Inference only: the encoder and actor of a learner (a copy), e.g. for collection or `eval`.

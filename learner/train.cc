@@ -97,10 +97,11 @@ struct EpisodeStats {
 struct LossSums {
   int64_t n = 0;
   double critic = 0, actor = 0, alpha_loss = 0, alpha = 0, entropy = 0, q_mean = 0;
-  double bc = 0, bc_rows = 0;
+  double bc = 0, bc_rows = 0, bc_weight = 0;
   void Add(const SacLosses& l) {
     ++n;
     bc += l.bc;
+    bc_weight += l.bc_weight;
     bc_rows += l.bc_rows;
     critic += l.critic;
     actor += l.actor;
@@ -725,6 +726,7 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         if (cfg.learner.bc_weight > 0) {
           j["bc_loss"] = NumOrNull(ls.bc, ls.n);
           j["bc_rows"] = NumOrNull(ls.bc_rows, ls.n);
+          j["bc_weight"] = NumOrNull(ls.bc_weight, ls.n);
         }
         j["alpha"] = alpha;
         j["env_steps_per_s"] = double(env_steps - steps_at_log) / dt;

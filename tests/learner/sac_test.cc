@@ -418,28 +418,35 @@ TEST(SacTest, TerminalTransitionsDoNotBootstrap) {
 
 // A one-step task (every transition terminal): reward 1 - |a - best|^2. Half the batch holds
 // demonstrations of `demo`, the other half uniform random actions, so the critic learns where
-// the reward is. Returns the distance of the mean action to `best` after `updates` updates and
-// the mean fraction of the batch the cloning term pulled over the last 50.
-std::pair<double, double> TrainOnDemonstrations(double bc_weight, const float demo[2],
-                                                int updates) {
+// the reward is.
+const float kBestAction[2] = {0.8f, -0.6f};
+ReplayBatch DemoBatch(const float demo[2]) {
   const ObsSpec spec{0, 3};
-  const float best[2] = {0.8f, -0.6f};
   ReplayBatch batch;
   batch.Resize(256, spec);
   Rng rng(5);
   for (int b = 0; b < batch.size; ++b) {
     for (int k = 0; k < 3; ++k) batch.vector_obs[size_t(3 * b + k)] = 0.1f * float(k + 1);
-    batch.next_vector_obs = batch.vector_obs;
     const bool is_demo = b % 2 == 0;
     for (int k = 0; k < 2; ++k)
       batch.actions[size_t(2 * b + k)] = is_demo ? demo[k] : float(rng.Uniform(-1, 1));
-    const float d0 = batch.actions[size_t(2 * b)] - best[0];
-    const float d1 = batch.actions[size_t(2 * b + 1)] - best[1];
+    const float d0 = batch.actions[size_t(2 * b)] - kBestAction[0];
+    const float d1 = batch.actions[size_t(2 * b + 1)] - kBestAction[1];
     batch.rewards[size_t(b)] = 1.f - d0 * d0 - d1 * d1;
     batch.terminated[size_t(b)] = 1;
     batch.demos[size_t(b)] = is_demo;
   }
   batch.next_vector_obs = batch.vector_obs;
+  return batch;
+}
+
+// The distance of the mean action to the best after `updates` updates on DemoBatch(demo), and
+// the mean fraction of the batch the cloning term pulled over the last 50.
+std::pair<double, double> TrainOnDemonstrations(double bc_weight, const float demo[2],
+                                                int updates) {
+  const ObsSpec spec{0, 3};
+  const float* best = kBestAction;
+  const ReplayBatch batch = DemoBatch(demo);
   SacConfig c = SmallConfig();
   c.bc_weight = bc_weight;
   SacLearner learner(c, spec);
@@ -474,6 +481,35 @@ TEST(SacTest, BehaviourCloningFollowsOnlyDemonstrationsTheCriticRatesHigher) {
   // Bad ones: rated below the policy's action, so not followed even at 10x the weight.
   EXPECT_LT(bad_pulled, 0.02);
   EXPECT_LT(filtered, 1.5 * plain + 0.05);
+}
+
+TEST(SacTest, BehaviourCloningWeightDecaysToZeroOverItsUpdates) {
+  ApplyTorchThreads(1);
+  const ReplayBatch batch = DemoBatch(kBestAction);
+  SacConfig c = SmallConfig();
+  c.bc_weight = 2.0;
+  c.bc_decay_updates = 40;
+  SacLearner learner(c, ObsSpec{0, 3});
+  std::vector<SacLosses> l;
+  for (int i = 0; i < 60; ++i) l.push_back(learner.Update(batch));
+  EXPECT_DOUBLE_EQ(l[0].bc_weight, 2.0);
+  EXPECT_DOUBLE_EQ(l[20].bc_weight, 1.0);
+  double pulled = 0;
+  for (int i = 0; i < 40; ++i) pulled = std::max(pulled, l[size_t(i)].bc_rows);
+  EXPECT_GT(pulled, 0.4);  // cloning while the weight lasts
+  for (int i = 40; i < 60; ++i) {
+    EXPECT_EQ(l[size_t(i)].bc_weight, 0.0) << i;
+    EXPECT_EQ(l[size_t(i)].bc_rows, 0.0) << i;  // off: the term is not even computed
+  }
+  // The schedule runs on the checkpointed update count, so a resumed learner goes on from it.
+  const auto path = std::filesystem::temp_directory_path() / "socnav_bc_decay.ckpt";
+  SacLearner early(c, ObsSpec{0, 3});
+  for (int i = 0; i < 30; ++i) early.Update(batch);
+  early.Save(path);
+  SacLearner resumed(c, ObsSpec{0, 3});
+  resumed.Load(path);
+  EXPECT_DOUBLE_EQ(resumed.Update(batch).bc_weight, 0.5);
+  std::filesystem::remove(path);
 }
 
 TEST(SacTest, EncodersRunOnMaps) {
