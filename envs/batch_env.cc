@@ -98,6 +98,8 @@ void BatchEnv::Init(const std::vector<std::string>& maps) {
   done_.assign(num_envs_, 0);
   ended_now_.assign(num_envs_, 0);
   final_records_.resize(num_envs_);
+  if (config_.sensor.ped_memory_steps > 0)
+    memory_.assign(size_t(num_envs_) * (capacity_ - 1), PedMemory{});
   for (int e = 0; e < num_envs_; ++e) crowd_.obstacle_set[e] = -1;
 }
 
@@ -166,6 +168,10 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   s.record.env = env;
   s.record.geodesic_m = spec.path_length_m;
   done_[env] = 0;
+  if (!memory_.empty()) {
+    PedMemory* mem = &memory_[size_t(env) * (capacity_ - 1)];
+    for (int i = 0; i < capacity_ - 1; ++i) mem[i].age = config_.sensor.ped_memory_steps + 1;
+  }
   Observe(env);
 }
 
@@ -190,6 +196,48 @@ void BatchEnv::Observe(int env) {
                                           waypoints(env), num_waypoints(env), s.prev_action, out);
   s.visible_mask = res.visible_mask;
   s.nearest_visible_m = res.nearest_visible_dist_m;
+  if (!memory_.empty()) Remember(env, RobotPose{r.x, r.y, r.yaw}, res.visible_mask);
+}
+
+void BatchEnv::Remember(int env, const RobotPose& pose, uint64_t visible) {
+  const int forget = config_.sensor.ped_memory_steps + 1;
+  const int count = capacity_ - 1, first = crowd_.Slot(env, 1);
+  PedMemory* mem = &memory_[size_t(env) * count];
+  // The kObsPeds nearest remembered pedestrians (the visible ones have age 0), nearest first.
+  int near[kObsPeds];
+  double near_d[kObsPeds];
+  int num_near = 0;
+  for (int i = 0; i < count; ++i) {
+    PedMemory& m = mem[i];
+    const int k = first + i;
+    if (!crowd_.active[k]) {
+      m.age = forget;
+    } else if (i < kMaxSensedPeds && (visible >> i & 1)) {
+      m = PedMemory{crowd_.px[k], crowd_.py[k], crowd_.vx[k], crowd_.vy[k], 0};
+    } else if (m.age < forget) {
+      ++m.age;
+    }
+    if (m.age >= forget) continue;
+    const double d = Dist(pose.x, pose.y, m.x, m.y);
+    int pos = std::min(num_near, kObsPeds);
+    for (; pos > 0 && near_d[pos - 1] > d; --pos) {
+      if (pos < kObsPeds) near[pos] = near[pos - 1], near_d[pos] = near_d[pos - 1];
+    }
+    if (pos < kObsPeds) {
+      near[pos] = i, near_d[pos] = d;
+      num_near = std::min(num_near + 1, kObsPeds);
+    }
+  }
+  float* v = &vector_obs_[size_t(env) * kVectorObsSize + kObsPedOffset];
+  for (int j = 0; j < kObsPeds; ++j) {
+    float* f = v + kObsPedFields * j;
+    if (j >= num_near) {
+      f[0] = 1.0f, f[1] = 0.0f, f[2] = 0.0f, f[3] = -1.0f;  // "none"
+      continue;
+    }
+    const PedMemory& m = mem[near[j]];
+    sensor_->EncodePedestrian(pose, m.x, m.y, m.vx, m.vy, 1.0f - 2.0f * float(m.age) / float(forget), f);
+  }
 }
 
 int BatchEnv::NearestPedestrian(int env) const {

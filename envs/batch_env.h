@@ -197,6 +197,9 @@ class BatchEnv {
   void StepEnv(int env, int thread);
   void EndEpisode(int env);
   void Observe(int env);
+  // sensor.ped_memory_steps: ages env's memory by a step, stores the pedestrians visible now
+  // and rewrites the pedestrian slots of its vector observation from the memory.
+  void Remember(int env, const RobotPose& pose, uint64_t visible);
   bool BrokenState(int env) const;
 
   WorldConfig config_;
@@ -214,6 +217,13 @@ class BatchEnv {
   std::vector<RobotState> robots_;
   std::vector<Slot> slots_;
   std::vector<Waypoint> waypoints_;     // [N, kMaxWaypoints]
+  // Where each pedestrian was last seen, [N, capacity_ - 1] (sensor.ped_memory_steps; else
+  // empty); age ped_memory_steps + 1 is "forgotten" (or never seen).
+  struct PedMemory {
+    float x = 0, y = 0, vx = 0, vy = 0;
+    int age = 0;
+  };
+  std::vector<PedMemory> memory_;
 
   std::vector<float> actions_, vector_obs_, rewards_, final_vector_obs_;
   std::vector<uint8_t> local_maps_, ped_maps_, final_local_maps_, final_ped_maps_;

@@ -21,6 +21,17 @@ float NormDist(double d, double scale) {
   return float(std::clamp(2.0 * d / scale - 1.0, -1.0, 1.0));
 }
 
+// A pedestrian slot from its ego position (ex, ey), centre distance, world velocity and the
+// robot's cos / sin yaw.
+void WritePedSlot(double ex, double ey, double dist, double vx, double vy, double c, double s,
+                  double scale, float flag, float* f) {
+  f[0] = NormDist(dist, scale);
+  f[1] = float(std::atan2(ey, ex) / kPi);
+  f[2] = vx * vx + vy * vy > 1e-8 ? float(std::atan2(-s * vx + c * vy, c * vx + s * vy) / kPi)
+                                  : 0.0f;
+  f[3] = flag;
+}
+
 // The first cell of a traversal from coordinate p (in cells) going in direction d: a start on a
 // cell boundary belongs to the cell the ray enters.
 int StartCell(double p, double d) { return d >= 0 ? int(std::floor(p)) : int(std::ceil(p)) - 1; }
@@ -350,17 +361,19 @@ SensorResult Sensor::Sense(const OccupancyGrid& grid, const RobotPose& pose, con
       continue;
     }
     const Candidate& p = *near_cand[j];
-    f[0] = NormDist(p.dist, config_.ped_dist_scale_m);
-    f[1] = float(std::atan2(p.ey, p.ex) / kPi);
-    f[2] = 0.0f;
-    if (peds.vx && peds.vy) {
-      const double vx = peds.vx[p.id], vy = peds.vy[p.id];
-      if (vx * vx + vy * vy > 1e-8)
-        f[2] = float(std::atan2(-s * vx + c * vy, c * vx + s * vy) / kPi);
-    }
-    f[3] = 1.0f;
+    const bool moving = peds.vx && peds.vy;
+    WritePedSlot(p.ex, p.ey, p.dist, moving ? peds.vx[p.id] : 0.0, moving ? peds.vy[p.id] : 0.0,
+                 c, s, config_.ped_dist_scale_m, 1.0f, f);
   }
   return result;
+}
+
+void Sensor::EncodePedestrian(const RobotPose& pose, double x, double y, double vx, double vy,
+                              float flag, float* f) const {
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  const double rx = x - pose.x, ry = y - pose.y;
+  const double ex = c * rx + s * ry, ey = -s * rx + c * ry;
+  WritePedSlot(ex, ey, std::hypot(ex, ey), vx, vy, c, s, config_.ped_dist_scale_m, flag, f);
 }
 
 }  // namespace socnav

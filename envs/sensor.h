@@ -83,6 +83,13 @@ struct SensorConfig {
   double goal_dist_scale_m = 15.0;     // goal distance at which the observation saturates at +1
   double waypoint_dist_scale_m = 2.5;  // 5 waypoints x 0.5 m, as the reference
   double ped_dist_scale_m = 5.0;       // pedestrian distance scale; the range by default
+  // Not in the protocol (0: off, the protocol's "nearest visible"). N > 0: a pedestrian seen in
+  // the last N steps keeps competing for the pedestrian slots at the place and heading it was
+  // last seen (as seen from the robot's pose now), its flag fading with the age a (steps since
+  // seen) as 1 - 2 a / (N + 1), so +1 is still "visible" and -1 "none". A memory for the
+  // stand-offs with a pedestrian beside the robot, out of the 90 degree view. The BatchEnv
+  // keeps it (the Sensor is stateless); evaluate such a policy with the same setting.
+  int ped_memory_steps = 0;
   template <class V>
   void Visit(V& v) {
     v.Field("fov_deg", fov_deg, Range{1.0, 360.0});
@@ -93,6 +100,7 @@ struct SensorConfig {
     v.Field("goal_dist_scale_m", goal_dist_scale_m, Range{0.01, 1e6});
     v.Field("waypoint_dist_scale_m", waypoint_dist_scale_m, Range{0.01, 1e6});
     v.Field("ped_dist_scale_m", ped_dist_scale_m, Range{0.01, 1e6});
+    v.Field("ped_memory_steps", ped_memory_steps, Range{0, 1e6});
   }
   // The smallest ray count whose neighbouring rays are at most one ego cell apart at range:
   // ceil(fov_rad * range / res) + 1 (80 for the defaults). A Sensor caps it at kMaxRays.
@@ -149,6 +157,11 @@ class Sensor {
   SensorResult Sense(const OccupancyGrid& grid, const RobotPose& pose, const PedView& peds,
                      const Waypoint& goal, const Waypoint* waypoints, int num_waypoints,
                      const float* prev_action, const SensorOutput& out) const;
+
+  // One pedestrian slot of the vector observation (kObsPedFields floats at f) for a pedestrian
+  // at world (x, y) moving at (vx, vy), seen from `pose`, with `flag` (Sense writes +1).
+  void EncodePedestrian(const RobotPose& pose, double x, double y, double vx, double vy,
+                        float flag, float* f) const;
 
   const SensorConfig& config() const { return config_; }
   int num_rays() const { return num_rays_; }

@@ -152,10 +152,11 @@ void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, double
     }
     const bool ended = env.terminated()[e] || env.truncated()[e];
     const float* v = (ended ? env.final_vector_obs() : env.vector_obs()) + e * kVectorObsSize;
-    // The nearest pedestrian comes first; its flag says whether one is visible.
+    // The nearest pedestrian comes first; its flag is +1 when it is visible (less when it is
+    // only remembered, sensor.ped_memory_steps).
     const float flag = v[kObsPedOffset + 3];
     const double d = (double(v[kObsPedOffset]) + 1.0) * 0.5 * ped_dist_scale_m;
-    kinds[e] = flag > 0 && d <= config.near_ped_m ? kKindNearPed : kKindOther;
+    kinds[e] = flag >= 1.0f && d <= config.near_ped_m ? kKindNearPed : kKindOther;
   }
 }
 

@@ -131,6 +131,61 @@ TEST(BatchEnv, AvoidanceFromAllPedestriansChangesOnlyTheReward) {
   EXPECT_GT(more_penalty, 0);
 }
 
+// The robots turn on the spot, so pedestrians pass in and out of the 90 degree view. With
+// sensor.ped_memory_steps the slot of a pedestrian that left the view keeps the distance it was
+// last seen at (the robot does not move), with a flag fading by age, and is dropped after N
+// steps; everything else is the observation without memory.
+TEST(BatchEnv, PedestrianMemoryKeepsWhatLeftTheViewForItsSteps) {
+  WorldConfig plain = SmallConfig(3);
+  plain.crowd.peds_min = plain.crowd.peds_max = 1;
+  plain.episode.max_steps = 500;
+  WorldConfig memory = plain;
+  const int n = 6;
+  memory.sensor.ped_memory_steps = n;
+  const int num_envs = 32;
+  BatchEnv a(plain, num_envs, kMaps), b(memory, num_envs, kMaps);
+  a.Reset();
+  b.Reset();
+  std::vector<int> age(num_envs, n + 1);        // steps since the pedestrian was visible
+  std::vector<float> seen_at(num_envs, 0.f);    // its distance slot then
+  int remembered = 0, forgotten = 0;
+  for (int t = 0; t < 300; ++t) {
+    for (int e = 0; e < num_envs; ++e) {
+      const float* va = a.vector_obs() + e * kVectorObsSize;
+      const float* vb = b.vector_obs() + e * kVectorObsSize;
+      for (int k = 0; k < kObsPedOffset; ++k) ASSERT_EQ(va[k], vb[k]) << t << " " << e << " " << k;
+      const float* pa = va + kObsPedOffset;
+      const float* pb = vb + kObsPedOffset;
+      if (pa[3] > 0) {  // visible: the same slot
+        for (int k = 0; k < kObsPedFields; ++k) EXPECT_FLOAT_EQ(pa[k], pb[k]) << t << " " << e;
+        age[e] = 0;
+        seen_at[e] = pa[0];
+      } else if (age[e] < n) {  // remembered
+        ++age[e];
+        EXPECT_FLOAT_EQ(pb[3], 1.f - 2.f * float(age[e]) / float(n + 1)) << t << " " << e;
+        EXPECT_NEAR(pb[0], seen_at[e], 1e-5) << t << " " << e;
+        ++remembered;
+      } else {  // forgotten, or never seen
+        if (age[e] == n) ++forgotten;
+        age[e] = n + 1;
+        EXPECT_EQ(pb[3], -1.f) << t << " " << e;
+        EXPECT_EQ(pb[0], 1.f) << t << " " << e;
+      }
+      for (int j = 1; j < kObsPeds; ++j) EXPECT_EQ(pb[kObsPedFields * j + 3], -1.f);
+      a.actions()[2 * e] = b.actions()[2 * e] = 0.f;
+      a.actions()[2 * e + 1] = b.actions()[2 * e + 1] = 1.f;
+    }
+    a.Step();
+    b.Step();
+    for (int e = 0; e < num_envs; ++e)  // a new episode starts with an empty memory
+      if (a.terminated()[e] || a.truncated()[e]) age[e] = n + 1;
+    EXPECT_EQ(std::vector<float>(a.rewards(), a.rewards() + num_envs),
+              std::vector<float>(b.rewards(), b.rewards() + num_envs));
+  }
+  EXPECT_GT(remembered, 20);
+  EXPECT_GT(forgotten, 2);
+}
+
 TEST(BatchEnv, TimeLimitTruncatesAndTerminalTerminates) {
   WorldConfig c = SmallConfig();
   c.crowd.peds_min = c.crowd.peds_max = 0;
