@@ -64,7 +64,7 @@ while IFS='=' read -r name sr; do
 done < "$tmp/baselines.txt"
 
 gnuplot <<GP
-set terminal pngcairo size 1200,450 font ",11"
+set terminal pngcairo noenhanced size 1200,450 font ",11"
 set output "$out"
 set multiplot layout 1,2 title "$title: validation success rate"
 set grid
