@@ -203,10 +203,7 @@ void BatchEnv::Remember(int env, const RobotPose& pose, uint64_t visible) {
   const int forget = config_.sensor.ped_memory_steps + 1;
   const int count = capacity_ - 1, first = crowd_.Slot(env, 1);
   PedMemory* mem = &memory_[size_t(env) * count];
-  // The kObsPeds nearest remembered pedestrians (the visible ones have age 0), nearest first.
-  int near[kObsPeds];
-  double near_d[kObsPeds];
-  int num_near = 0;
+  NearestPeds<int> near;  // the remembered ones (the visible ones have age 0)
   for (int i = 0; i < count; ++i) {
     PedMemory& m = mem[i];
     const int k = first + i;
@@ -217,26 +214,18 @@ void BatchEnv::Remember(int env, const RobotPose& pose, uint64_t visible) {
     } else if (m.age < forget) {
       ++m.age;
     }
-    if (m.age >= forget) continue;
-    const double d = Dist(pose.x, pose.y, m.x, m.y);
-    int pos = std::min(num_near, kObsPeds);
-    for (; pos > 0 && near_d[pos - 1] > d; --pos) {
-      if (pos < kObsPeds) near[pos] = near[pos - 1], near_d[pos] = near_d[pos - 1];
-    }
-    if (pos < kObsPeds) {
-      near[pos] = i, near_d[pos] = d;
-      num_near = std::min(num_near + 1, kObsPeds);
-    }
+    if (m.age < forget) near.Offer(i, Dist(pose.x, pose.y, m.x, m.y));
   }
   float* v = &vector_obs_[size_t(env) * kVectorObsSize + kObsPedOffset];
   for (int j = 0; j < kObsPeds; ++j) {
     float* f = v + kObsPedFields * j;
-    if (j >= num_near) {
-      f[0] = 1.0f, f[1] = 0.0f, f[2] = 0.0f, f[3] = -1.0f;  // "none"
+    if (j >= near.count) {
+      WriteNoPedestrian(f);
       continue;
     }
-    const PedMemory& m = mem[near[j]];
-    sensor_->EncodePedestrian(pose, m.x, m.y, m.vx, m.vy, 1.0f - 2.0f * float(m.age) / float(forget), f);
+    const PedMemory& m = mem[near.item[j]];
+    sensor_->EncodePedestrian(pose, m.x, m.y, m.vx, m.vy,
+                              1.0f - 2.0f * float(m.age) / float(forget), f);
   }
 }
 

@@ -280,33 +280,19 @@ SensorResult Sensor::Sense(const OccupancyGrid& grid, const RobotPose& pose, con
   }
   for (int k = 0; k < num_occupied; ++k) local[occupied[k]] = kEgoOccupied;
 
-  // Visible pedestrians: distances, the nearest few (insertion into a sorted top list).
+  // Visible pedestrians: distances, the nearest few.
   if (out.ped_dist_m)
     for (int i = 0; i < peds.count; ++i) out.ped_dist_m[i] = std::numeric_limits<float>::infinity();
-  double near_dist[kObsPeds];
-  const Candidate* near_cand[kObsPeds];
-  int num_near = 0;
+  NearestPeds<const Candidate*> near;
   for (int k = 0; k < num_cand; ++k) {
     const Candidate& p = cand[k];
     if (!(result.visible_mask >> p.id & 1)) continue;
     ++result.num_visible;
     if (out.ped_dist_m) out.ped_dist_m[p.id] = float(p.dist);
-    int pos = std::min(num_near, kObsPeds);
-    while (pos > 0 && near_dist[pos - 1] > p.dist) {
-      if (pos < kObsPeds) {
-        near_dist[pos] = near_dist[pos - 1];
-        near_cand[pos] = near_cand[pos - 1];
-      }
-      --pos;
-    }
-    if (pos < kObsPeds) {
-      near_dist[pos] = p.dist;
-      near_cand[pos] = &p;
-      num_near = std::min(num_near + 1, kObsPeds);
-    }
+    near.Offer(&p, p.dist);
   }
-  for (int j = 0; j < num_near; ++j) result.nearest[j] = near_cand[j]->id;
-  if (num_near > 0) result.nearest_visible_dist_m = float(near_dist[0]);
+  for (int j = 0; j < near.count; ++j) result.nearest[j] = near.item[j]->id;
+  if (near.count > 0) result.nearest_visible_dist_m = float(near.dist[0]);
 
   // The pedestrian map: every ego cell whose centre lies on a visible pedestrian's disc (the
   // cell under its centre when the disc is smaller than a cell).
@@ -356,11 +342,11 @@ SensorResult Sensor::Sense(const OccupancyGrid& grid, const RobotPose& pose, con
   // The nearest visible pedestrians, then "none".
   for (int j = 0; j < kObsPeds; ++j) {
     float* f = v + kObsPedOffset + kObsPedFields * j;
-    if (j >= num_near) {
-      f[0] = 1.0f, f[1] = 0.0f, f[2] = 0.0f, f[3] = -1.0f;
+    if (j >= near.count) {
+      WriteNoPedestrian(f);
       continue;
     }
-    const Candidate& p = *near_cand[j];
+    const Candidate& p = *near.item[j];
     const bool moving = peds.vx && peds.vy;
     WritePedSlot(p.ex, p.ey, p.dist, moving ? peds.vx[p.id] : 0.0, moving ? peds.vy[p.id] : 0.0,
                  c, s, config_.ped_dist_scale_m, 1.0f, f);

@@ -32,6 +32,7 @@
 // Cost: one memset of each map, one world DDA and one table walk per ray, one ray-disc test per
 // ray and nearby pedestrian. No allocation, lock, exception or virtual call per call; a Sensor is
 // immutable after construction and may be shared by threads.
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -73,6 +74,27 @@ inline constexpr int kObsPrevActionOffset = kObsWaypointOffset + 2 * kObsWaypoin
 inline constexpr int kObsPedOffset = kObsPrevActionOffset + 2;
 constexpr int VectorObsSize() { return kObsPedOffset + kObsPeds * kObsPedFields; }
 inline constexpr int kVectorObsSize = VectorObsSize();  // 26
+
+// The kObsPeds nearest of the items offered, nearest first (of equal distances, the one offered
+// first): the pedestrian slots' order.
+template <class T>
+struct NearestPeds {
+  T item[kObsPeds];
+  double dist[kObsPeds];
+  int count = 0;
+  void Offer(const T& t, double d) {
+    int pos = count;
+    for (; pos > 0 && dist[pos - 1] > d; --pos) {
+      if (pos < kObsPeds) item[pos] = item[pos - 1], dist[pos] = dist[pos - 1];
+    }
+    if (pos >= kObsPeds) return;
+    item[pos] = t, dist[pos] = d;
+    count = std::min(count + 1, kObsPeds);
+  }
+};
+
+// A pedestrian slot of the vector observation that holds no pedestrian ("none").
+inline void WriteNoPedestrian(float* f) { f[0] = 1.0f, f[1] = 0.0f, f[2] = 0.0f, f[3] = -1.0f; }
 
 struct SensorConfig {
   double fov_deg = 90.0;
