@@ -32,7 +32,7 @@ void ActTrivial(TrivialPolicy policy, BatchEnv& env, uint64_t seed, int64_t /*st
       a[2 * e] = float(rng.Uniform(-1, 1));
       a[2 * e + 1] = float(rng.Uniform(-1, 1));
     } else {
-      StraightAction(env.vector_obs() + size_t(e) * kVectorObsSize, a + 2 * e);
+      StraightAction(env.vector_obs() + size_t(e) * env.vector_size(), a + 2 * e);
     }
   }
 }

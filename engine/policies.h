@@ -17,7 +17,8 @@ TrivialPolicy ParseTrivialPolicy(const std::string& name);
 // Writes actions for every env of `env` into env.actions().
 void ActTrivial(TrivialPolicy policy, BatchEnv& env, uint64_t seed, int64_t step);
 
-// The straight policy for one vector observation (kVectorObsSize floats): {linear, angular}.
+// The straight policy for one vector observation (it reads the protocol's first kVectorObsSize
+// floats): {linear, angular}.
 void StraightAction(const float* vector_obs, float* action);
 
 }  // namespace socnav

@@ -236,7 +236,7 @@ class YieldRecovery : public LocalPolicy {
     float* a = env.actions();
     for (int e = 0; e < n; ++e)
       if (!env.done()[e])
-        takeover_->Act(e, env.robot(e), env.vector_obs() + size_t(e) * kVectorObsSize,
+        takeover_->Act(e, env.robot(e), env.vector_obs() + size_t(e) * env.vector_size(),
                        a + 2 * size_t(e));
   }
   std::string name() const override {

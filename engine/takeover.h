@@ -66,7 +66,7 @@ class Takeover {
   bool Observe(int e, const RobotState& robot, double nearest_ped_m, bool ended, bool eligible,
                const std::function<YieldScene()>& scene = {});
   // If the teacher drives slot e, writes its two actions and returns true. `vector_obs`: the
-  // slot's observation (kVectorObsSize floats), for `straight`.
+  // slot's vector observation (the protocol's first kVectorObsSize floats), for `straight`.
   bool Act(int e, const RobotState& robot, const float* vector_obs, float* action) const;
   bool driving(int e) const { return slots_[size_t(e)].phase != Phase::kPolicy; }
 

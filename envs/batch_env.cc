@@ -85,8 +85,9 @@ void BatchEnv::Init(const std::vector<std::string>& maps) {
   waypoints_.assign(size_t(num_envs_) * kMaxWaypoints, Waypoint{0, 0});
   const size_t cells = size_t(sensor_->map_cells()) * sensor_->map_cells();
   actions_.assign(size_t(num_envs_) * 2, 0.f);
-  vector_obs_.assign(size_t(num_envs_) * kVectorObsSize, 0.f);
-  final_vector_obs_.assign(size_t(num_envs_) * kVectorObsSize, 0.f);
+  vector_size_ = config_.sensor.VectorSize();
+  vector_obs_.assign(size_t(num_envs_) * vector_size_, 0.f);
+  final_vector_obs_.assign(size_t(num_envs_) * vector_size_, 0.f);
   local_maps_.assign(num_envs_ * cells, 0);
   ped_maps_.assign(num_envs_ * cells, 0);
   final_local_maps_.assign(num_envs_ * cells, 0);
@@ -191,7 +192,7 @@ void BatchEnv::Observe(int env) {
   SensorOutput out;
   out.local_map = &local_maps_[env * cells];
   out.ped_map = &ped_maps_[env * cells];
-  out.vector_obs = &vector_obs_[size_t(env) * kVectorObsSize];
+  out.vector_obs = &vector_obs_[size_t(env) * vector_size_];
   const SensorResult res = sensor_->Sense(map_of(env).grid, RobotPose{r.x, r.y, r.yaw}, peds, s.goal,
                                           waypoints(env), num_waypoints(env), s.prev_action, out);
   s.visible_mask = res.visible_mask;
@@ -216,7 +217,9 @@ void BatchEnv::Remember(int env, const RobotPose& pose, uint64_t visible) {
     }
     if (m.age < forget) near.Offer(i, Dist(pose.x, pose.y, m.x, m.y));
   }
-  float* v = &vector_obs_[size_t(env) * kVectorObsSize + kObsPedOffset];
+  // The memory slots: appended after the protocol's 26 floats, or over its pedestrian slots.
+  float* v = &vector_obs_[size_t(env) * vector_size_ +
+                          (config_.sensor.ped_memory_in_slots ? kObsPedOffset : kVectorObsSize)];
   for (int j = 0; j < kObsPeds; ++j) {
     float* f = v + kObsPedFields * j;
     if (j >= near.count) {
@@ -399,8 +402,8 @@ void BatchEnv::EndEpisode(int env) {
   const size_t cells = size_t(sensor_->map_cells()) * sensor_->map_cells();
   std::memcpy(&final_local_maps_[env * cells], &local_maps_[env * cells], cells);
   std::memcpy(&final_ped_maps_[env * cells], &ped_maps_[env * cells], cells);
-  std::memcpy(&final_vector_obs_[size_t(env) * kVectorObsSize], &vector_obs_[size_t(env) * kVectorObsSize],
-              sizeof(float) * kVectorObsSize);
+  std::memcpy(&final_vector_obs_[size_t(env) * vector_size_], &vector_obs_[size_t(env) * vector_size_],
+              sizeof(float) * vector_size_);
   if (auto_reset_) {
     ResetEnv(env, ScheduledKey(env));
   } else {

@@ -117,6 +117,9 @@ class BatchEnv {
 
   int num_envs() const { return num_envs_; }
   int map_cells() const { return sensor_->map_cells(); }
+  // Floats per vector observation: kVectorObsSize, plus the memory slots when they are appended
+  // (SensorConfig::VectorSize).
+  int vector_size() const { return vector_size_; }
   int capacity() const { return capacity_; }
   const std::vector<std::string>& scene_names() const { return scene_names_; }
   const WorldConfig& config() const { return config_; }
@@ -137,7 +140,7 @@ class BatchEnv {
   float* actions() { return actions_.data(); }                 // [N, 2]
   const uint8_t* local_maps() const { return local_maps_.data(); }  // [N, cells, cells]
   const uint8_t* ped_maps() const { return ped_maps_.data(); }      // [N, cells, cells]
-  const float* vector_obs() const { return vector_obs_.data(); }    // [N, kVectorObsSize]
+  const float* vector_obs() const { return vector_obs_.data(); }    // [N, vector_size()]
   const float* rewards() const { return rewards_.data(); }          // [N]
   const uint8_t* terminated() const { return terminated_.data(); }  // [N] success or collision
   const uint8_t* truncated() const { return truncated_.data(); }    // [N] time limit
@@ -198,12 +201,12 @@ class BatchEnv {
   void EndEpisode(int env);
   void Observe(int env);
   // sensor.ped_memory_steps: ages env's memory by a step, stores the pedestrians visible now
-  // and rewrites the pedestrian slots of its vector observation from the memory.
+  // and writes the memory slots of its vector observation.
   void Remember(int env, const RobotPose& pose, uint64_t visible);
   bool BrokenState(int env) const;
 
   WorldConfig config_;
-  int num_envs_ = 0, capacity_ = 0, threads_ = 1;
+  int num_envs_ = 0, capacity_ = 0, threads_ = 1, vector_size_ = kVectorObsSize;
   bool auto_reset_ = true;
   std::vector<std::string> scene_names_;
   std::vector<std::unique_ptr<PlanningMap>> maps_;

@@ -65,6 +65,10 @@ inline constexpr int kMaxSensedPeds = 64;
 // with n(x; lo, hi) = clip(2 (x - lo) / (hi - lo) - 1, -1, 1). Waypoints are padded by repeating
 // the last one (the goal when none is given). Missing pedestrians are "none": distance 1 (at or
 // beyond range), bearing 0, heading 0, flag -1.
+// Not in the protocol: with sensor.ped_memory_steps > 0 the BatchEnv appends a memory block,
+//   [26 + 4j .. 29 + 4j] memory slot j, j = 0..2: the 3 nearest of the pedestrians visible now
+//                        or seen in the last N steps, encoded as a pedestrian slot with the
+//                        flag 1 - 2 age / (N + 1) (see SensorConfig::ped_memory_steps).
 inline constexpr int kObsWaypoints = 5;
 inline constexpr int kObsPeds = 3;
 inline constexpr int kObsPedFields = 4;
@@ -105,13 +109,16 @@ struct SensorConfig {
   double goal_dist_scale_m = 15.0;     // goal distance at which the observation saturates at +1
   double waypoint_dist_scale_m = 2.5;  // 5 waypoints x 0.5 m, as the reference
   double ped_dist_scale_m = 5.0;       // pedestrian distance scale; the range by default
-  // Not in the protocol (0: off, the protocol's "nearest visible"). N > 0: a pedestrian seen in
-  // the last N steps keeps competing for the pedestrian slots at the place and heading it was
-  // last seen (as seen from the robot's pose now), its flag fading with the age a (steps since
-  // seen) as 1 - 2 a / (N + 1), so +1 is still "visible" and -1 "none". A memory for the
-  // stand-offs with a pedestrian beside the robot, out of the 90 degree view. The BatchEnv
-  // keeps it (the Sensor is stateless); evaluate such a policy with the same setting.
+  // Not in the protocol (0: off). N > 0: a memory for the stand-offs with a pedestrian beside
+  // the robot, out of the 90 degree view. A pedestrian seen in the last N steps keeps competing
+  // for 3 memory slots at the place and heading it was last seen (as seen from the robot's pose
+  // now), its flag fading with the age a (steps since seen) as 1 - 2 a / (N + 1), so +1 is still
+  // "visible" and -1 "none". The slots are appended after the protocol's 26 floats, which stay
+  // as they are; ped_memory_in_slots writes them over the protocol's pedestrian slots instead
+  // (the first design, which changes the protocol's observation). The BatchEnv keeps the memory
+  // (the Sensor is stateless); a checkpoint records these settings and evaluation refuses others.
   int ped_memory_steps = 0;
+  bool ped_memory_in_slots = false;
   template <class V>
   void Visit(V& v) {
     v.Field("fov_deg", fov_deg, Range{1.0, 360.0});
@@ -123,6 +130,11 @@ struct SensorConfig {
     v.Field("waypoint_dist_scale_m", waypoint_dist_scale_m, Range{0.01, 1e6});
     v.Field("ped_dist_scale_m", ped_dist_scale_m, Range{0.01, 1e6});
     v.Field("ped_memory_steps", ped_memory_steps, Range{0, 1e6});
+    v.Field("ped_memory_in_slots", ped_memory_in_slots);
+  }
+  // Floats per vector observation: the protocol's 26, plus the appended memory slots.
+  int VectorSize() const {
+    return kVectorObsSize + (ped_memory_steps > 0 && !ped_memory_in_slots ? kObsPeds * kObsPedFields : 0);
   }
   // The smallest ray count whose neighbouring rays are at most one ego cell apart at range:
   // ceil(fov_rad * range / res) + 1 (80 for the defaults). A Sensor caps it at kMaxRays.

@@ -134,7 +134,26 @@ void UnpackPedMap(const uint8_t* packed, int64_t cells, uint8_t* bits) {
   for (int64_t j = 0; j < cells % 8; ++j) bits[8 * full + j] = (packed[full] >> j) & 1;
 }
 
-ObsSpec ObsSpecOf(const BatchEnv& env) { return {env.map_cells(), kVectorObsSize}; }
+ObsSpec ObsSpecOf(const BatchEnv& env) {
+  return {env.map_cells(), env.vector_size(), ConfigToYaml(env.config().sensor)};
+}
+
+std::string ObservationMismatch(const ObsSpec& checkpoint, const ObsSpec& here) {
+  std::string diff;
+  auto add = [&](const std::string& key, const std::string& theirs, const std::string& ours) {
+    if (theirs != ours)
+      diff += (diff.empty() ? "" : "; ") + key + " is " + theirs + " in the checkpoint, " + ours + " here";
+  };
+  add("map_cells", std::to_string(checkpoint.map_cells), std::to_string(here.map_cells));
+  add("vector_size", std::to_string(checkpoint.vector_size), std::to_string(here.vector_size));
+  if (checkpoint.sensor.empty() || here.sensor.empty()) return diff;
+  const YAML::Node theirs = YAML::Load(checkpoint.sensor), ours = YAML::Load(here.sensor);
+  for (const auto& kv : ours) {
+    const std::string key = kv.first.as<std::string>();
+    if (theirs[key]) add("sensor." + key, theirs[key].as<std::string>(), kv.second.as<std::string>());
+  }
+  return diff;
+}
 ObsView CurrentObs(const BatchEnv& env) {
   return {env.local_maps(), env.ped_maps(), env.vector_obs()};
 }
@@ -151,9 +170,9 @@ void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, double
       continue;
     }
     const bool ended = env.terminated()[e] || env.truncated()[e];
-    const float* v = (ended ? env.final_vector_obs() : env.vector_obs()) + e * kVectorObsSize;
+    const float* v = (ended ? env.final_vector_obs() : env.vector_obs()) + e * env.vector_size();
     // The nearest pedestrian comes first; its flag is +1 when it is visible (less when it is
-    // only remembered, sensor.ped_memory_steps).
+    // only remembered, with sensor.ped_memory_in_slots).
     const float flag = v[kObsPedOffset + 3];
     const double d = (double(v[kObsPedOffset]) + 1.0) * 0.5 * ped_dist_scale_m;
     kinds[e] = flag >= 1.0f && d <= config.near_ped_m ? kKindNearPed : kKindOther;

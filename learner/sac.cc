@@ -113,7 +113,8 @@ class PaperEncoder : public EncoderBase {
  public:
   PaperEncoder(const ObsSpec& spec, int feature_dim) {
     if (spec.vector_size != kVectorObsSize)
-      throw ConfigError("learner.encoder=paper needs the 26-float vector observation");
+      throw ConfigError("learner.encoder=paper needs the protocol's 26-float vector observation "
+                        "(no appended sensor.ped_memory_steps slots)");
     const int64_t f = feature_dim;
     for (int m = 0; m < 2; ++m) {
       const std::string p = m == 0 ? "local_" : "ped_";
@@ -394,6 +395,7 @@ ParsedCheckpoint ParseCheckpoint(const std::string& data, const std::string& sou
     p.config = ConfigFromYaml<SacConfig>(p.header["config"]);
     p.spec.map_cells = p.header["map_cells"].as<int>();
     p.spec.vector_size = p.header["vector_size"].as<int>();
+    if (p.header["sensor"]) p.spec.sensor = Emit(p.header["sensor"]);
   } catch (const std::exception& e) {
     fail(std::string("bad checkpoint header: ") + e.what());
   }
@@ -703,6 +705,7 @@ struct SacLearner::Impl {
     h["encoder"] = config.encoder;
     h["map_cells"] = spec.map_cells;
     h["vector_size"] = spec.vector_size;
+    if (!spec.sensor.empty()) h["sensor"] = YAML::Load(spec.sensor);
     h["architecture_digest"] = Hex(HashBytes(Emit(ArchitectureNode(config, spec))));
     h["updates"] = updates;
     h["act_calls"] = act_calls;
@@ -731,6 +734,8 @@ struct SacLearner::Impl {
       throw InputError(source, "not a SAC learner checkpoint");
     const std::string diff = ArchitectureMismatch(p, config, spec);
     if (!diff.empty()) throw InputError(source, "checkpoint does not match: " + diff);
+    const std::string obs = ObservationMismatch(p.spec, spec);
+    if (!obs.empty()) throw InputError(source, "checkpoint was trained on another observation: " + obs);
     try {
       torch::serialize::InputArchive archive;
       std::istringstream in(p.payload);

@@ -58,12 +58,10 @@ class SacLocalPolicy : public LocalPolicy {
   }
   void Act(BatchEnv& env, int64_t /*step*/) override {
     if (!checked_) {
-      if (!(ObsSpecOf(env) == policy_->spec()))
-        throw ConfigError(name_ + ": the checkpoint was trained on " +
-                          std::to_string(policy_->spec().map_cells) + "-cell maps and " +
-                          std::to_string(policy_->spec().vector_size) +
-                          "-float vectors; this env has " + std::to_string(env.map_cells()) +
-                          " and " + std::to_string(ObsSpecOf(env).vector_size));
+      const std::string diff = ObservationMismatch(policy_->spec(), ObsSpecOf(env));
+      if (!diff.empty())
+        throw ConfigError(name_ + ": the checkpoint was trained on another observation (" + diff +
+                          "); pass the sensor.* settings it was trained with");
       checked_ = true;
     }
     policy_->Act(CurrentObs(env), env.num_envs(), /*deterministic=*/!sample_, env.actions());
@@ -601,10 +599,10 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         const float* vec = CurrentObs(*env).vector_obs;
         for (int e = sampled; e < n; ++e)
           if (is_straight(e)) {
-            StraightAction(vec + size_t(e) * kVectorObsSize, &actions[2 * size_t(e)]);
+            StraightAction(vec + size_t(e) * env->vector_size(), &actions[2 * size_t(e)]);
             demos[size_t(e)] = straight_demos;
           } else {
-            demos[size_t(e)] = takeover.Act(e, env->robot(e), vec + size_t(e) * kVectorObsSize,
+            demos[size_t(e)] = takeover.Act(e, env->robot(e), vec + size_t(e) * env->vector_size(),
                                             &actions[2 * size_t(e)]);
           }
       }

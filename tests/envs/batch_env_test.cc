@@ -131,19 +131,22 @@ TEST(BatchEnv, AvoidanceFromAllPedestriansChangesOnlyTheReward) {
   EXPECT_GT(more_penalty, 0);
 }
 
-// The robots turn on the spot, so pedestrians pass in and out of the 90 degree view. With
-// sensor.ped_memory_steps the slot of a pedestrian that left the view keeps the distance it was
-// last seen at (the robot does not move), with a flag fading by age, and is dropped after N
-// steps; everything else is the observation without memory.
-TEST(BatchEnv, PedestrianMemoryKeepsWhatLeftTheViewForItsSteps) {
+// Robots turning on the spot, with and without the memory: the pedestrian each saw keeps a
+// memory slot for N steps at the distance it was last seen, its flag fading with its age; then
+// the slot reads "none". Appended (the default), the protocol's 26 floats are untouched; in the
+// pedestrian slots (ped_memory_in_slots), everything else is.
+void CheckPedestrianMemory(bool in_slots) {
   WorldConfig plain = SmallConfig(3);
   plain.crowd.peds_min = plain.crowd.peds_max = 1;
   plain.episode.max_steps = 500;
   WorldConfig memory = plain;
   const int n = 6;
   memory.sensor.ped_memory_steps = n;
+  memory.sensor.ped_memory_in_slots = in_slots;
   const int num_envs = 32;
   BatchEnv a(plain, num_envs, kMaps), b(memory, num_envs, kMaps);
+  ASSERT_EQ(a.vector_size(), kVectorObsSize);
+  ASSERT_EQ(b.vector_size(), in_slots ? kVectorObsSize : kVectorObsSize + kObsPeds * kObsPedFields);
   a.Reset();
   b.Reset();
   std::vector<int> age(num_envs, n + 1);        // steps since the pedestrian was visible
@@ -151,11 +154,12 @@ TEST(BatchEnv, PedestrianMemoryKeepsWhatLeftTheViewForItsSteps) {
   int remembered = 0, forgotten = 0;
   for (int t = 0; t < 300; ++t) {
     for (int e = 0; e < num_envs; ++e) {
-      const float* va = a.vector_obs() + e * kVectorObsSize;
-      const float* vb = b.vector_obs() + e * kVectorObsSize;
-      for (int k = 0; k < kObsPedOffset; ++k) ASSERT_EQ(va[k], vb[k]) << t << " " << e << " " << k;
+      const float* va = a.vector_obs() + e * a.vector_size();
+      const float* vb = b.vector_obs() + e * b.vector_size();
+      const int same = in_slots ? kObsPedOffset : kVectorObsSize;
+      for (int k = 0; k < same; ++k) ASSERT_EQ(va[k], vb[k]) << t << " " << e << " " << k;
       const float* pa = va + kObsPedOffset;
-      const float* pb = vb + kObsPedOffset;
+      const float* pb = vb + (in_slots ? kObsPedOffset : kVectorObsSize);
       if (pa[3] > 0) {  // visible: the same slot
         for (int k = 0; k < kObsPedFields; ++k) EXPECT_FLOAT_EQ(pa[k], pb[k]) << t << " " << e;
         age[e] = 0;
@@ -177,14 +181,24 @@ TEST(BatchEnv, PedestrianMemoryKeepsWhatLeftTheViewForItsSteps) {
     }
     a.Step();
     b.Step();
-    for (int e = 0; e < num_envs; ++e)  // a new episode starts with an empty memory
-      if (a.terminated()[e] || a.truncated()[e]) age[e] = n + 1;
+    for (int e = 0; e < num_envs; ++e) {
+      if (a.terminated()[e] || a.truncated()[e]) {
+        age[e] = n + 1;  // a new episode starts with an empty memory
+        // The final observation keeps the memory slots of the last step.
+        const float* fb = b.final_vector_obs() + e * b.vector_size();
+        const float* fa = a.final_vector_obs() + e * a.vector_size();
+        for (int k = 0; k < (in_slots ? kObsPedOffset : kVectorObsSize); ++k) ASSERT_EQ(fa[k], fb[k]);
+      }
+    }
     EXPECT_EQ(std::vector<float>(a.rewards(), a.rewards() + num_envs),
               std::vector<float>(b.rewards(), b.rewards() + num_envs));
   }
   EXPECT_GT(remembered, 20);
   EXPECT_GT(forgotten, 2);
 }
+
+TEST(BatchEnv, PedestrianMemoryAppendsSlotsForWhatLeftTheView) { CheckPedestrianMemory(false); }
+TEST(BatchEnv, PedestrianMemoryInTheSlotsKeepsWhatLeftTheView) { CheckPedestrianMemory(true); }
 
 TEST(BatchEnv, TimeLimitTruncatesAndTerminalTerminates) {
   WorldConfig c = SmallConfig();

@@ -286,6 +286,41 @@ TEST_F(TrainTest, SacLocalPolicyActsFromTheBestCheckpoint) {
   EXPECT_THROW(MakeLocalPolicy("sac:/no/such.ckpt", cfg, 0), InputError);
 }
 
+// The checkpoint records the sensor settings it was trained with; an env with others (the same
+// sizes but another field of view, or the memory slots appended) is refused, naming them.
+TEST_F(TrainTest, SacLocalPolicyRefusesAnotherObservation) {
+  RegisterSacLocalPolicy();
+  const std::string ckpt = "sac:" + (*dir_ / "checkpoints" / "best.ckpt").string();
+  const auto refusal = [&](const std::string& key, const std::string& value) -> std::string {
+    TrainConfig cfg = SmallConfig();
+    if (key == "fov_deg") cfg.sensor.fov_deg = std::stod(value);
+    if (key == "ped_memory_steps") cfg.sensor.ped_memory_steps = std::stoi(value);
+    BatchEnv env(cfg, 2);
+    env.Reset();
+    try {
+      MakeLocalPolicy(ckpt, cfg, 0)->Act(env, 0);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(refusal("", ""), "");
+  EXPECT_NE(refusal("fov_deg", "180").find("sensor.fov_deg is 90 in the checkpoint, 180 here"),
+            std::string::npos)
+      << refusal("fov_deg", "180");
+  const std::string memory = refusal("ped_memory_steps", "50");
+  EXPECT_NE(memory.find("vector_size is 26 in the checkpoint, 38 here"), std::string::npos) << memory;
+  EXPECT_NE(memory.find("sensor.ped_memory_steps is 0 in the checkpoint, 50 here"), std::string::npos);
+  // A checkpoint written before the settings were recorded is compared by its sizes only.
+  BatchEnv env(SmallConfig(), 1);
+  ObsSpec old = ObsSpecOf(env);
+  EXPECT_EQ(ObservationMismatch(old, old), "");
+  old.sensor.clear();
+  EXPECT_EQ(ObservationMismatch(old, ObsSpecOf(env)), "");
+  old.vector_size = 30;
+  EXPECT_EQ(ObservationMismatch(old, ObsSpecOf(env)), "vector_size is 30 in the checkpoint, 26 here");
+}
+
 // sac-sample: draws actions (not the mean), reproducibly for one seed.
 TEST_F(TrainTest, SacSamplePolicyDrawsActionsKeyedByTheSeed) {
   RegisterSacLocalPolicy();
