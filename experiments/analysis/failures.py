@@ -10,17 +10,35 @@ chattered (its linear velocity changed sign in more than a third of the steps) a
 pedestrian nearest to it made progress (net displacement per step, m) and how often it was
 inside the robot's field of view (by angle only, occlusion ignored; --fov-deg, default the
 protocol's 90). Collisions are counted.
-Needs Debian's python3-h5py and python3-numpy (apt-get install python3-h5py).
+Needs Debian's python3-h5py and python3-numpy, installed when missing (as learning_curve.sh
+installs gnuplot).
 """
 import argparse
 import collections
+import os
+import subprocess
 import sys
+
+
+def install_missing(packages):
+    """apt-get installs the Debian packages (sudo when not root); exits with a message if that fails."""
+    cmd = ["apt-get", "install", "-y", "-qq", "--no-install-recommends"] + packages
+    if os.geteuid() != 0:
+        cmd = ["sudo"] + cmd
+    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+    try:
+        subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    except (OSError, subprocess.CalledProcessError) as e:
+        sys.exit(f"failures.py: needs Debian's {' '.join(packages)}; installing them failed ({e})")
+
 
 try:
     import h5py
     import numpy as np
 except ImportError:
-    sys.exit("failures.py: needs Debian's python3-h5py: apt-get install -y python3-h5py")
+    install_missing(["python3-h5py", "python3-numpy"])
+    import h5py
+    import numpy as np
 
 
 def main():

@@ -89,16 +89,23 @@ TEST(EvalCli, InterruptThenResumeMatchesAWholeRun) {
     execl("/bin/sh", "sh", "-c", ("exec " + cut).c_str(), (char*)nullptr);
     _exit(127);
   }
+  // Wait for the first saved episode (or the end of the run): a SIGINT sent before the handler
+  // is installed would kill it outright, which is what a loaded machine once made of a fixed
+  // 4 s wait.
   const auto partial = out / "episodes.partial.jsonl";
-  for (int i = 0; i < 2000; ++i) {
+  int status = 0;
+  bool exited = false;
+  for (int i = 0; i < 60000 && !exited; ++i) {  // 2 minutes at most
     std::error_code ec;
     if (fs::exists(partial, ec) && fs::file_size(partial, ec) > 0) break;
+    exited = waitpid(pid, &status, WNOHANG) == pid;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  kill(pid, SIGINT);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
+  if (!exited) {
+    kill(pid, SIGINT);
+    waitpid(pid, &status, 0);
+  }
+  ASSERT_TRUE(WIFEXITED(status)) << ReadFile(dir / "log");
   const std::string log = ReadFile(dir / "log");
   if (WEXITSTATUS(status) == 130) {
     EXPECT_NE(log.find("run the same command again to resume"), std::string::npos) << log;

@@ -540,7 +540,7 @@ TEST(TrainConfigTest, BadKeyIsAClearError) {
 }
 
 TEST(TrainConfigTest, PresetsLoad) {
-  for (const char* p : {"rrl", "rrl_astar", "rrl_ppp", "rl_baseline", "quick"}) {
+  for (const char* p : {"rrl", "rrl_astar", "rrl_ppp", "rl_baseline", "quick", "rrl_memory"}) {
     const fs::path path =
         fs::path(SOCNAV_SOURCE_DIR) / "configs" / "train" / (std::string(p) + ".yaml");
     SCOPED_TRACE(path.string());
@@ -552,6 +552,15 @@ TEST(TrainConfigTest, PresetsLoad) {
   EXPECT_EQ(LoadConfig<TrainConfig>(dir / "rrl_ppp.yaml").global.planner, "ppp");
   EXPECT_EQ(LoadConfig<TrainConfig>(dir / "rrl_astar.yaml").global.planner, "astar");
   EXPECT_EQ(LoadConfig<TrainConfig>(dir / "rl_baseline.yaml").reward.preset, "rl_baseline");
+  // rrl_memory is rrl with the command-line options of the README's rrl-bc-memx runs.
+  TrainConfig memory = LoadConfig<TrainConfig>(dir / "rrl_memory.yaml");
+  TrainConfig rrl = LoadConfig<TrainConfig>(
+      dir / "rrl.yaml",
+      {"train.mean_action_fraction=0.25", "train.straight_fraction=0.5", "learner.actor_lr=1e-4",
+       "learner.critic_lr=1e-4", "learner.alpha_lr=1e-4", "train.takeover_steps=50",
+       "train.takeover=yield", "train.takeover_penalty=-10", "learner.bc_weight=1",
+       "train.bc_demos=teachers", "sensor.ped_memory_steps=50", "train.budget_minutes=60"});
+  EXPECT_EQ(ConfigToYaml(memory), ConfigToYaml(rrl));
 }
 
 // A 200-step run without validation in a fresh folder; `options` is set up to resume it.
