@@ -16,10 +16,11 @@
 #                                             [--every N] [--socnav BIN] [-- key=value ...]
 #
 # Keys after `--` go to every evaluation (a run trained with a different sensor, say).
-# --every N keeps only checkpoints whose env steps are a multiple of N (e.g. 500000).
+# --every N keeps only checkpoints whose env steps are a multiple of N (e.g. 500000), and the
+# last one (the end of the run).
 set -euo pipefail
 if (($# < 1)); then
-  sed -n '2,19p' "$0" >&2
+  sed -n '2,20p' "$0" >&2
   exit 2
 fi
 run="$1"; shift
@@ -76,11 +77,12 @@ for b in "${baselines[@]}"; do
   echo "baseline $b: $(tail -n 1 "$out" | jq -r .pooled.sr) %" >&2
 done
 n=0
+last="$(ls -d "$run"/checkpoints/ckpt-*/ | tail -n 1)"
 for dir in "$run"/checkpoints/ckpt-*/; do
   name="$(basename "$dir")"
   [ -f "$dir/learner.ckpt" ] || continue
   steps=$((10#${name#ckpt-}))
-  ((every > 0 && steps % every != 0)) && continue
+  [ "$dir" != "$last" ] && ((every > 0 && steps % every != 0)) && continue
   grep -q "\"checkpoint\":\"$name\"" "$out" && continue
   evaluate checkpoint "$name" "sac:$dir/learner.ckpt" "{\"env_steps\": $steps}"
   echo "$name: $(tail -n 1 "$out" | jq -r '"\(.pooled.sr) % \(.sets)"')" >&2
