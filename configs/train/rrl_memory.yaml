@@ -3,8 +3,9 @@
 # degree view, appended after the protocol's 26 observation floats (which stay as they are);
 # collection slots that act with the policy's mean or follow `straight`; a `yield` teacher for
 # stalls, with a penalty on its takeover; Q-filtered cloning of the teachers' steps; learning
-# rates of 1e-4. The `rrl-bc-memx` runs, 60 minutes each: a mean of 96.3 % and 96.1 % on the
-# three validation sets from 2.5 M and 3 M env steps on, against `straight`'s 94.7 %.
+# rates of 1e-4. The `rrl-bc-memx` runs, 60 minutes each, three seeds: means of 96.3, 96.1 and
+# 96.2 % on the three validation sets from 2.5, 3 and 3.5 M env steps on, against `straight`'s
+# 94.7 %.
 #
 #   socnav train configs/train/rrl_memory.yaml --budget-minutes 60
 #   socnav eval configs/eval/val.yaml sensor.ped_memory_steps=50 --local sac:runs/rrl_memory/checkpoints/best.ckpt
