@@ -217,9 +217,7 @@ void BatchEnv::Remember(int env, const RobotPose& pose, uint64_t visible) {
     }
     if (m.age < forget) near.Offer(i, Dist(pose.x, pose.y, m.x, m.y));
   }
-  // The memory slots: appended after the protocol's 26 floats, or over its pedestrian slots.
-  float* v = &vector_obs_[size_t(env) * vector_size_ +
-                          (config_.sensor.ped_memory_in_slots ? kObsPedOffset : kVectorObsSize)];
+  float* v = &vector_obs_[size_t(env) * vector_size_ + config_.sensor.MemoryOffset()];
   for (int j = 0; j < kObsPeds; ++j) {
     float* f = v + kObsPedFields * j;
     if (j >= near.count) {

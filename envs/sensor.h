@@ -132,9 +132,12 @@ struct SensorConfig {
     v.Field("ped_memory_steps", ped_memory_steps, Range{0, 1e6});
     v.Field("ped_memory_in_slots", ped_memory_in_slots);
   }
-  // Floats per vector observation: the protocol's 26, plus the appended memory slots.
+  // The first float of the memory slots: after the protocol's 26, or on its pedestrian slots.
+  int MemoryOffset() const { return ped_memory_in_slots ? kObsPedOffset : kVectorObsSize; }
+  // Floats per vector observation: the protocol's 26, and the memory slots where they end past them.
   int VectorSize() const {
-    return kVectorObsSize + (ped_memory_steps > 0 && !ped_memory_in_slots ? kObsPeds * kObsPedFields : 0);
+    return ped_memory_steps > 0 ? std::max(kVectorObsSize, MemoryOffset() + kObsPeds * kObsPedFields)
+                                : kVectorObsSize;
   }
   // The smallest ray count whose neighbouring rays are at most one ego cell apart at range:
   // ceil(fov_rad * range / res) + 1 (80 for the defaults). A Sensor caps it at kMaxRays.

@@ -147,6 +147,8 @@ void CheckPedestrianMemory(bool in_slots) {
   BatchEnv a(plain, num_envs, kMaps), b(memory, num_envs, kMaps);
   ASSERT_EQ(a.vector_size(), kVectorObsSize);
   ASSERT_EQ(b.vector_size(), in_slots ? kVectorObsSize : kVectorObsSize + kObsPeds * kObsPedFields);
+  // The memory slots start here; the floats before them are the run without memory's.
+  const int memory_at = in_slots ? kObsPedOffset : kVectorObsSize;
   a.Reset();
   b.Reset();
   std::vector<int> age(num_envs, n + 1);        // steps since the pedestrian was visible
@@ -156,10 +158,9 @@ void CheckPedestrianMemory(bool in_slots) {
     for (int e = 0; e < num_envs; ++e) {
       const float* va = a.vector_obs() + e * a.vector_size();
       const float* vb = b.vector_obs() + e * b.vector_size();
-      const int same = in_slots ? kObsPedOffset : kVectorObsSize;
-      for (int k = 0; k < same; ++k) ASSERT_EQ(va[k], vb[k]) << t << " " << e << " " << k;
+      for (int k = 0; k < memory_at; ++k) ASSERT_EQ(va[k], vb[k]) << t << " " << e << " " << k;
       const float* pa = va + kObsPedOffset;
-      const float* pb = vb + (in_slots ? kObsPedOffset : kVectorObsSize);
+      const float* pb = vb + memory_at;
       if (pa[3] > 0) {  // visible: the same slot
         for (int k = 0; k < kObsPedFields; ++k) EXPECT_FLOAT_EQ(pa[k], pb[k]) << t << " " << e;
         age[e] = 0;
@@ -184,10 +185,10 @@ void CheckPedestrianMemory(bool in_slots) {
     for (int e = 0; e < num_envs; ++e) {
       if (a.terminated()[e] || a.truncated()[e]) {
         age[e] = n + 1;  // a new episode starts with an empty memory
-        // The final observation keeps the memory slots of the last step.
+        // The final observation, too, is the run without memory's before the memory slots.
         const float* fb = b.final_vector_obs() + e * b.vector_size();
         const float* fa = a.final_vector_obs() + e * a.vector_size();
-        for (int k = 0; k < (in_slots ? kObsPedOffset : kVectorObsSize); ++k) ASSERT_EQ(fa[k], fb[k]);
+        for (int k = 0; k < memory_at; ++k) ASSERT_EQ(fa[k], fb[k]);
       }
     }
     EXPECT_EQ(std::vector<float>(a.rewards(), a.rewards() + num_envs),
