@@ -12,6 +12,7 @@ packages=(
   libtorch-dev libopenblas0-pthread
   libhdf5-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3-optuna python3-sklearn python3-matplotlib python3-pytest postgresql python3-psycopg2
 )
 missing=()
 for p in "${packages[@]}"; do

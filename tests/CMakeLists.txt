@@ -39,6 +39,18 @@ if(TARGET test_cli)
   add_dependencies(test_cli socnav)
 endif()
 
+# `socnav sweep` (apps/sweep/): the pytest files in tests/sweep/, run by Debian's /usr/bin/python3
+# (python3-optuna, python3-pytest), one CTest test per file so that `ctest -j` runs them side by
+# side; SOCNAV names the binary under test.
+file(GLOB sweep_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/test_*.py)
+foreach(test_file ${sweep_tests})
+  get_filename_component(test_name ${test_file} NAME_WE)
+  add_test(NAME sweep_${test_name}
+           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${test_file})
+  set_tests_properties(sweep_${test_name} PROPERTIES LABELS integration TIMEOUT 600
+    ENVIRONMENT "SOCNAV=$<TARGET_FILE:socnav>;OPENBLAS_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1")
+endforeach()
+
 # Google Benchmark kernels (not run by ctest): build/tests/bench_kernels --benchmark_filter=...
 find_package(benchmark REQUIRED)
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cc)
@@ -56,3 +68,6 @@ add_test(NAME rvo2_reference_trajectories
 set_tests_properties(rvo2_reference_trajectories PROPERTIES
   LABELS "slow;rvo2" TIMEOUT 600
   ENVIRONMENT "SOCNAV=$<TARGET_FILE:socnav>")
+
+# `import socnav` (python/): the pytest files of tests/python/, when the module is built.
+add_subdirectory(python)

@@ -13,5 +13,6 @@ add_executable(socnav
   cmd_bench_learner.cc
   cmd_bench_train.cc
   cmd_train.cc
+  cmd_sweep.cc
 )
 target_link_libraries(socnav PRIVATE socnav_engine socnav_learner CLI11::CLI11)

@@ -18,6 +18,7 @@ struct TrainArgs {
   int64_t budget_steps = -1;
   double budget_minutes = -1;
   bool resume = false, quiet = false;
+  bool print_config = false;  // print the resolved config on stdout and run nothing
 };
 
 int RunTrainCommand(const TrainArgs& args) {
@@ -32,6 +33,10 @@ int RunTrainCommand(const TrainArgs& args) {
   if (args.budget_minutes < -1) throw UsageError("--budget-minutes: must be at least 0");
   const TrainConfig config =
       ResolveTrainConfig(LoadConfig<TrainConfig>(config_path, overrides), config_path);
+  if (args.print_config) {
+    std::fputs(ConfigToYaml(config).c_str(), stdout);
+    return 0;
+  }
 
   TrainOptions options;
   options.out_dir = args.out.empty() ? std::filesystem::path("runs") / config.train.name
@@ -102,6 +107,9 @@ void AddTrainCommand(CLI::App& root, Runner* run) {
   cmd->add_flag("--resume", args->resume,
                 "continue the run in the folder from its last checkpoint");
   cmd->add_flag("--quiet", args->quiet, "no progress on stderr");
+  cmd->add_flag("--print-config", args->print_config,
+                "load and resolve the config, print it as YAML and run nothing (socnav sweep "
+                "checks its keys with it)");
   cmd->callback([args, run] { *run = [args] { return RunTrainCommand(*args); }; });
 }
 

@@ -60,6 +60,7 @@ void AddRolloutCommand(CLI::App& root, Runner* run);
 void AddEvalCommand(CLI::App& root, Runner* run);
 void AddRenderEpisodeCommand(CLI::App& root, Runner* run);
 void AddTrainCommand(CLI::App& root, Runner* run);
+void AddSweepCommand(CLI::App& root, Runner* run);
 void AddBenchEnvCommand(CLI::App* bench, Runner* run);
 void AddBenchDwaCommand(CLI::App* bench, Runner* run);
 void AddBenchLearnerCommand(CLI::App* bench, Runner* run);

@@ -105,6 +105,7 @@ int main(int argc, char** argv) {
   cli::AddEvalCommand(app, &run);
   cli::AddRenderEpisodeCommand(app, &run);
   cli::AddTrainCommand(app, &run);
+  cli::AddSweepCommand(app, &run);
   // `sac:<checkpoint>` as a local planner (eval, rollout): the engine cannot see learner/.
   RegisterSacLocalPolicy();
   // An unknown first word gets a suggestion rather than CLI11's generic message.
