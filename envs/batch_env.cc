@@ -126,6 +126,10 @@ void BatchEnv::SetWaypoints(int env, const Waypoint* waypoints, int count) {
   s.wp_next = 0;
   s.wp_count = std::min(count, kMaxWaypoints);
   std::copy(waypoints, waypoints + s.wp_count, &waypoints_[size_t(env) * kMaxWaypoints]);
+  // The observation the next action is chosen from names the waypoints its reward measures.
+  const RobotState& r = robots_[env];
+  sensor_->EncodeWaypoints(RobotPose{r.x, r.y, r.yaw}, s.goal, this->waypoints(env),
+                           num_waypoints(env), &vector_obs_[size_t(env) * vector_size_]);
 }
 
 void BatchEnv::Reset() {

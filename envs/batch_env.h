@@ -168,6 +168,8 @@ class BatchEnv {
   const Waypoint* waypoints(int env) const;
   Waypoint goal(int env) const { return slots_[env].goal; }
   // Replaces the remaining waypoints (a global planner's new path); the goal stays the true goal.
+  // The vector observation's goal and waypoint slots are rewritten to match, so the next action
+  // sees the waypoints that the next reward is computed on.
   void SetWaypoints(int env, const Waypoint* waypoints, int count);
   // Bit i: pedestrian i (crowd slot i + 1) was visible to the robot's sensor in the last step.
   uint64_t visible_mask(int env) const { return slots_[env].visible_mask; }

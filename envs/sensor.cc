@@ -321,19 +321,7 @@ SensorResult Sensor::Sense(const OccupancyGrid& grid, const RobotPose& pose, con
 
   if (!out.vector_obs) return result;
   float* v = out.vector_obs;
-  // Distance and bearing (ego, /pi) of a world point.
-  auto polar = [&](double wx, double wy, double scale, float* dst) {
-    const double rx = wx - pose.x, ry = wy - pose.y;
-    const double ex = c * rx + s * ry, ey = -s * rx + c * ry;
-    dst[0] = NormDist(std::hypot(ex, ey), scale);
-    dst[1] = float(std::atan2(ey, ex) / kPi);
-  };
-  polar(goal.x, goal.y, config_.goal_dist_scale_m, v + kObsGoalOffset);
-  // The next waypoints, padded by repeating the last (the goal when there are none).
-  for (int k = 0; k < kObsWaypoints; ++k) {
-    const Waypoint& w = num_waypoints <= 0 ? goal : waypoints[std::min(k, num_waypoints - 1)];
-    polar(w.x, w.y, config_.waypoint_dist_scale_m, v + kObsWaypointOffset + 2 * k);
-  }
+  EncodeWaypoints(pose, goal, waypoints, num_waypoints, v);
   // The previous action, clamped; NaN reads as 0.
   for (int k = 0; k < 2; ++k) {
     const float a = prev_action ? prev_action[k] : 0.0f;
@@ -352,6 +340,24 @@ SensorResult Sensor::Sense(const OccupancyGrid& grid, const RobotPose& pose, con
                  c, s, config_.ped_dist_scale_m, 1.0f, f);
   }
   return result;
+}
+
+void Sensor::EncodeWaypoints(const RobotPose& pose, const Waypoint& goal,
+                             const Waypoint* waypoints, int num_waypoints, float* v) const {
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  // Distance and bearing (ego, /pi) of a world point.
+  auto polar = [&](double wx, double wy, double scale, float* dst) {
+    const double rx = wx - pose.x, ry = wy - pose.y;
+    const double ex = c * rx + s * ry, ey = -s * rx + c * ry;
+    dst[0] = NormDist(std::hypot(ex, ey), scale);
+    dst[1] = float(std::atan2(ey, ex) / kPi);
+  };
+  polar(goal.x, goal.y, config_.goal_dist_scale_m, v + kObsGoalOffset);
+  // The next waypoints, padded by repeating the last (the goal when there are none).
+  for (int k = 0; k < kObsWaypoints; ++k) {
+    const Waypoint& w = num_waypoints <= 0 ? goal : waypoints[std::min(k, num_waypoints - 1)];
+    polar(w.x, w.y, config_.waypoint_dist_scale_m, v + kObsWaypointOffset + 2 * k);
+  }
 }
 
 void Sensor::EncodePedestrian(const RobotPose& pose, double x, double y, double vx, double vy,

@@ -195,6 +195,11 @@ class Sensor {
                      const Waypoint& goal, const Waypoint* waypoints, int num_waypoints,
                      const float* prev_action, const SensorOutput& out) const;
 
+  // The goal and waypoint slots of the vector observation (v: its first float), as Sense
+  // writes them; BatchEnv::SetWaypoints rewrites them when a replan changes the waypoints.
+  void EncodeWaypoints(const RobotPose& pose, const Waypoint& goal, const Waypoint* waypoints,
+                       int num_waypoints, float* v) const;
+
   // One pedestrian slot of the vector observation (kObsPedFields floats at f) for a pedestrian
   // at world (x, y) moving at (vx, vy), seen from `pose`, with `flag` (Sense writes +1).
   void EncodePedestrian(const RobotPose& pose, double x, double y, double vx, double vy,

@@ -608,6 +608,8 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
       }
       std::copy(actions.begin(), actions.end(), env->actions());
       env->Step();
+      // New plans first: the observation stored (and acted on next) names the new waypoints.
+      replanner->Update(*env);
       const float* rw = env->rewards();
       const uint8_t* term = env->terminated();
       const uint8_t* trunc = env->truncated();
@@ -637,7 +639,6 @@ TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
         replay.Add(actions.data(), stored_rw, term, trunc, CurrentObs(*env), FinalObs(*env),
                    prioritised ? kinds.data() : nullptr, demos.data());
       }
-      replanner->Update(*env);
       size_t fin = 0;
       const auto& finished = env->finished();
       for (int e = 0; e < n; ++e) {

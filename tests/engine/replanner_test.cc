@@ -238,9 +238,50 @@ TEST(Replanner, DestructorJoinsWithRequestsInFlight) {
       env.Step();
       replanner->Update(env);
     }
+    // What the name says: the destructor runs while requests are still queued or planning.
+    ASSERT_GT(replanner->counters().in_flight, 0) << "round " << round;
     replanner.reset();  // must join promptly, queued requests abandoned
   }
-  SUCCEED();
+}
+
+// The observation an action is chosen from names the waypoints its reward is computed on: right
+// after a plan is applied, the vector observation's goal and waypoint slots are those of the
+// env's new waypoints (before the fix they still showed the old ones for one step).
+TEST(Replanner, AppliedPlansAreInTheNextObservation) {
+  GlobalPlannerConfig g = Global("ppp", "eval", 1);
+  g.latency_steps = 1;
+  const WorldConfig w = World(9);
+  BatchEnv env(w, 4, kMaps);
+  Sensor sensor(w.sensor);
+  Replanner replanner(g, env);
+  env.Reset();
+  replanner.Update(env);
+  int boundaries = 0;
+  for (int s = 0; s < 600 && boundaries < 5; ++s) {
+    ActTrivial(TrivialPolicy::kStraight, env, 1, s);
+    env.Step();
+    std::vector<float> observed(env.vector_obs(), env.vector_obs() + 4 * env.vector_size());
+    const int64_t applied = replanner.counters().applied;
+    replanner.Update(env);
+    if (replanner.counters().applied == applied) continue;
+    for (int e = 0; e < 4; ++e) {
+      const RobotState& r = env.robot(e);
+      float expect[kObsPrevActionOffset];
+      sensor.EncodeWaypoints(RobotPose{r.x, r.y, r.yaw}, env.goal(e), env.waypoints(e),
+                             env.num_waypoints(e), expect);
+      const float* got = env.vector_obs() + size_t(e) * env.vector_size();
+      bool changed = false;
+      for (int k = 0; k < kObsPrevActionOffset; ++k) {
+        EXPECT_EQ(got[k], expect[k]) << "env " << e << " float " << k << " at step " << s;
+        changed |= got[k] != observed[size_t(e) * env.vector_size() + k];
+      }
+      // Only the goal and waypoint slots are rewritten.
+      for (int k = kObsPrevActionOffset; k < env.vector_size(); ++k)
+        EXPECT_EQ(got[k], observed[size_t(e) * env.vector_size() + k]);
+      boundaries += changed;
+    }
+  }
+  EXPECT_GE(boundaries, 5);
 }
 
 }  // namespace
