@@ -63,7 +63,7 @@ void AddSweepCommand(CLI::App& root, Runner* run) {
                   "sweep.<key>=value for the sweep file's own keys");
   cmd->add_option("--out", args->out, "sweep folder (default sweeps/<sweep.name>)");
   cmd->add_option("--workers", args->workers,
-                  "trials at a time on this machine (default: 1 per 2 threads of the budget)");
+                  "trials at a time on this machine (default: one per thread of the budget)");
   cmd->add_option("--threads", args->threads,
                   "thread budget shared by the workers (default: every core)");
   cmd->add_flag("--status", args->status, "print the study as a table and run nothing");

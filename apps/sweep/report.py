@@ -72,9 +72,7 @@ def trials_csv(rs, sweep):
     for r in sorted(rs, key=lambda r: r.number):
         runs = r.runs or [{"seed": i} for i in range(sweep.seeds)]
         for run in runs:
-            state = r.state if r.state != "running" or run.get("state") not in ("done",) \
-                else "running"
-            w.writerow([r.number, run.get("seed", ""), state, fmt(run.get("objective"), 6),
+            w.writerow([r.number, run.get("seed", ""), r.state, fmt(run.get("objective"), 6),
                         run.get("env_steps", 0), fmt(run.get("minutes", 0.0), 4),
                         run.get("folder", "")]
                        + [spec_mod.yaml_value(r.params[p.key]) if p.key in r.params else ""

@@ -23,8 +23,9 @@ import trials  # noqa: E402
 from spec import SweepError  # noqa: E402
 
 # Trials at a time on this machine when --workers is not given: one per this many threads of the
-# budget (measured on the 2-core machine, apps/sweep/README.md "Workers and threads").
-THREADS_PER_WORKER = 2
+# budget (measured on the 2-core machine, apps/sweep/README.md "Workers and threads": 2 trials of
+# 1 thread gave 100-120 trials/hour where 1 trial of 2 threads gave 83-115).
+THREADS_PER_WORKER = 1
 
 masker = store.Masker("")
 
@@ -239,6 +240,7 @@ class Sweeper:
                 free = self.workers - sum(len(j.running()) for j in self.jobs)
                 while free > 0:
                     nxt = next((r for j in self.jobs if not getattr(j, "pruning", False)
+                                and not any(r.state == "failed" for r in j.runs)
                                 for r in j.pending()), None)
                     if nxt is not None:
                         nxt.start()
@@ -336,12 +338,20 @@ class Sweeper:
         trials.write_atomic(os.path.join(self.out, "sweep.yaml"), self.masker.mask(text))
 
     def eval_hint(self, row):
+        """`socnav eval` on the trial's checkpoint, with the sensor settings it was trained with
+        where they are not the defaults (`sac:` refuses an env whose sensor differs)."""
         cfg = self.best_config(row) or {}
+        if not hasattr(self, "_default_sensor"):
+            import tempfile
+            with tempfile.NamedTemporaryFile("w", suffix=".yaml") as empty:
+                defaults, _ = spec.print_config(self.socnav, empty.name, [])
+            self._default_sensor = (defaults or {}).get("sensor") or {}
         sensor = " ".join(f"sensor.{k}={spec.yaml_value(v)}" for k, v in
-                          (cfg.get("sensor") or {}).items())
+                          (cfg.get("sensor") or {}).items() if self._default_sensor.get(k) != v)
         folder = trials.run_folder(row.number, 0, self.sweep.seeds)
-        return (f"socnav eval configs/eval/val.yaml {sensor} --local "
-                f"sac:{os.path.join(self.out, folder, 'checkpoints', 'best.ckpt')}")
+        return " ".join(x for x in ("socnav eval configs/eval/val.yaml", sensor, "--local",
+                                    f"sac:{os.path.join(self.out, folder, 'checkpoints')}"
+                                    "/best.ckpt") if x)
 
     def best_config(self, row):
         import yaml

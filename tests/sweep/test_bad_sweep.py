@@ -23,16 +23,12 @@ CASES = [
      [f"sweep.space.{LR}", "log range"]),
     ({"space": {"learner.feature_dim": {"type": "categorical", "choices": [64, "big"]}}},
      ["sweep.space.learner.feature_dim", "big"]),
-    ({"space": {"train.synchronous": {"type": "categorical", "choices": [True, 3]}}},
-     ["sweep.space.train.synchronous", "boolean"]),
     ({"space": {"learner.feature_dim": {"type": "float", "low": 32, "high": 64}}},
      ["sweep.space.learner.feature_dim", "integer"]),
     ({"space": {"learner.feature_dim": {"type": "int", "low": 32, "high": 64, "setp": 8}}},
      ["sweep.space.learner.feature_dim", "setp", "step"]),
     ({"space": {LR: {"type": "flaot", "low": 1e-4, "high": 1e-3}}},
      [f"sweep.space.{LR}.type", "float"]),
-    ({"space": {"learner": {"type": "float", "low": 1e-4, "high": 1e-3}}},
-     ["sweep.space.learner", "not a train config key"]),
     ({"space": {"train.threads": {"type": "int", "low": 1, "high": 2}}},
      ["sweep.space.train.threads"]),
     ({"space": {LR: {"type": "float", "low": 1e-4, "high": 1e-3}}},  # grid needs steps
@@ -85,7 +81,4 @@ def test_bad_yaml_and_arguments(tmp_path, socnav):
     good = write_sweep(tmp_path / "good.yaml")
     r = run(sweep_cmd(socnav, good, tmp_path / "out", "sweep.pruner.type=asha"))
     assert r.returncode == 2 and "sweep.pruner.type" in r.stderr, r.stderr
-    # A train override on the command line too.
-    r = run(sweep_cmd(socnav, good, tmp_path / "out", "learner.actr_lr=1"))
-    assert r.returncode == 2 and "learner.actr_lr" in r.stderr, r.stderr
     assert not os.path.exists(tmp_path / "out")

@@ -11,7 +11,7 @@ from conftest import csv_rows, read, run, sessions, start, sweep_cmd, wait_for, 
 
 
 def test_kill9_recovery(tmp_path, socnav, killer):
-    sweep = write_sweep(tmp_path / "grid.yaml", trials=2, trial_budget={"steps": 6000})
+    sweep = write_sweep(tmp_path / "grid.yaml", trials=2, trial_budget={"steps": 4000})
     out = tmp_path / "out"
     cmd = sweep_cmd(socnav, sweep, out, "--workers", 1, "--threads", 2)
     log = tmp_path / "first.log"
@@ -37,7 +37,7 @@ def test_kill9_recovery(tmp_path, socnav, killer):
     assert "trial 0: taken over from" in r.stdout, r.stdout
     rows = csv_rows(out)
     assert sorted(int(x["number"]) for x in rows) == [0, 1], rows
-    assert all(x["state"] == "complete" and int(x["env_steps"]) == 6000 for x in rows), rows
+    assert all(x["state"] == "complete" and int(x["env_steps"]) == 4000 for x in rows), rows
     s0 = sessions(run0)
     assert len(s0) == 2 and "--resume" in s0[1], s0
     assert len(sessions(out / "trials" / "1")) == 1

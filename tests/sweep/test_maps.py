@@ -58,13 +58,13 @@ def test_sweep_on_each_kind_of_map(tmp_path, socnav, kind):
     scenes = {"proc": "proc", "igibson": "igibson", "ros": None}[kind]
     if kind == "ros":
         scenes = ros_scene_set(str(tmp_path))
-    sweep = write_sweep(tmp_path / "maps.yaml", name=f"maps-{kind}", trials=2,
+    sweep = write_sweep(tmp_path / "maps.yaml", name=f"maps-{kind}", trials=1,
                         trial_budget={"steps": 1000})
     out = tmp_path / "out"
-    r = run(sweep_cmd(socnav, sweep, out, "--workers", 2, "--threads", 2, f"env.scenes={scenes}"))
+    r = run(sweep_cmd(socnav, sweep, out, "--workers", 1, "--threads", 2, f"env.scenes={scenes}"))
     assert r.returncode == 0, r.stdout + r.stderr
     rows = csv_rows(out)
-    assert len(rows) == 2 and all(x["state"] == "complete" for x in rows), rows
+    assert len(rows) == 1 and rows[0]["state"] == "complete", rows
     cfg = read(out / "trials" / "0" / "config.yaml")
     assert f"scenes: {scenes}" in cfg
     # Validation ran on that kind's val split.

@@ -82,13 +82,21 @@ def test_two_workers_share_one_study(tmp_path, socnav, pg, killer):
     for out, ns in ((a_out, na), (b_out, nb)):
         for n in ns:
             assert len(sessions(out / "trials" / str(n))) == 1
-    # Both reports show the whole study: four grid points, each once, all complete.
-    for out in (a_out, b_out):
+    # Each report is the study as its process last saw it: its own trials complete, the four
+    # grid points once each.
+    for out, ns in ((a_out, na), (b_out, nb)):
         rows = csv_rows(out)
         pts = {(r["params.learner.actor_lr"], r["params.train.updates_per_step"]) for r in rows}
-        assert len(rows) == 4 and len(pts) == 4 and all(r["state"] == "complete" for r in rows)
+        assert len(rows) == 4 and len(pts) == 4
+        assert all(r["state"] == "complete" for r in rows if int(r["number"]) in ns), rows
     st = run(sweep_cmd(socnav, sweep, a_out, "--status"), env=dict(ENV, OPTUNA_STORAGE=pg))
     assert "4 of 4 trials: 4 complete" in st.stdout, st.stdout + st.stderr
+    # The same command again runs nothing and writes the whole study's report.
+    again = run(sweep_cmd(socnav, sweep, a_out, "--workers", 1, "--threads", 1),
+                env=dict(ENV, OPTUNA_STORAGE=pg))
+    assert again.returncode == 0 and "learner.actor_lr=" not in again.stdout, again.stdout
+    assert all(r["state"] == "complete" for r in csv_rows(a_out))
+    st.stdout += again.stdout + again.stderr
     # The password: in no file of either folder, in no output.
     outputs = read(tmp_path / "a.log") + read(tmp_path / "b.log") + st.stdout + st.stderr
     assert PASSWORD not in outputs
