@@ -36,6 +36,11 @@ add_subdirectory(envs)
 add_subdirectory(engine)
 add_subdirectory(learner)
 add_subdirectory(apps/socnav)
+# `import socnav` (python/README.md): skipped when pybind11-dev / python3-dev are missing.
+option(SOCNAV_PYTHON "Build the Python module (python/) when pybind11 is found" ON)
+if(SOCNAV_PYTHON)
+  add_subdirectory(python)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

@@ -1,0 +1,42 @@
+"""socnav from Python: the batched C++ environment, its maps, evaluation and trained policies.
+
+    import socnav
+    with socnav.VectorEnv(num_envs=64, overrides={"crowd.peds_max": 5}) as env:
+        obs, infos = env.reset(seed=0)
+        for _ in range(1000):
+            actions = env.action_space.sample()
+            obs, rewards, terminations, truncations, infos = env.step(actions)
+
+See python/README.md. Importing socnav does not load torch; socnav.Policy does.
+"""
+from . import _core
+from ._config import override_list
+from ._errors import ConfigError, Error, InputError, MissingFileError, UsageError
+from ._policy import Policy, learner_module
+from ._spaces import GYMNASIUM, Box, Dict
+from ._vector_env import VectorEnv
+
+__all__ = [
+    "VectorEnv", "Policy", "evaluate", "load_map", "Box", "Dict", "Error", "ConfigError",
+    "InputError", "MissingFileError", "UsageError",
+]
+
+
+def load_map(spec, maps_dir=None):
+    """A map as socnav loads it (proc:<seed>[:<size_m>], an iGibson scene name or .png, a ROS map
+    .yaml): (uint8[height, width] cells indexed [cy, cx] with 0 free, 1 occupied, 2 unknown,
+    metadata dict: spec, width, height, resolution_m, origin (x, y, yaw of cell (0, 0)'s lower
+    left corner), free/occupied/unknown cell counts)."""
+    return _core.load_map(str(spec), "" if maps_dir is None else str(maps_dir))
+
+
+def evaluate(config=None, local="dwa", global_="ppp", out=None, force=False, overrides=None,
+             **kwargs):
+    """`socnav eval <config> --local <local> --global <global_>` in-process; returns
+    summary.json's content. Overrides as keyword arguments ("a__b" for "a.b", or
+    **{"eval.episodes": 2}) or as `overrides`. `out`: keep the outputs (episodes.csv, ...) there;
+    None evaluates in a temporary folder. sac:/sac-sample: planners load torch."""
+    items = override_list(overrides) + override_list(kwargs)
+    module = learner_module() if "sac" in str(local) else _core
+    return module.evaluate("" if config is None else str(config), str(local), str(global_),
+                           items, "" if out is None else str(out), bool(force))
