@@ -13,6 +13,7 @@ packages=(
   libhdf5-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-optuna python3-sklearn python3-matplotlib python3-pytest postgresql python3-psycopg2
+  pybind11-dev python3-dev python3-numpy python3-torch
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -34,3 +35,12 @@ if [ ! -f "$dir/CMakeCache.txt" ]; then
   cmake --preset "$preset" >"$log" 2>&1 || { cat "$log" >&2; exit 1; }
 fi
 cmake --build --preset "$preset" -j "$(nproc)" >"$log" 2>&1 || { grep -E -A5 "error|Error" "$log" | head -80 >&2; exit 1; }
+
+# `import socnav` from any directory with Debian's /usr/bin/python3: a .pth file in its
+# dist-packages naming the release build's package folder (python/README.md).
+pth=/usr/lib/python3/dist-packages/socnav.pth
+if [ "$preset" = release ] && compgen -G "$dir/python/socnav/_core*.so" >/dev/null &&
+   [ "$(cat "$pth" 2>/dev/null)" != "$PWD/$dir/python" ]; then
+  sudo_cmd=(); [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  echo "$PWD/$dir/python" | "${sudo_cmd[@]}" tee "$pth" >/dev/null
+fi
