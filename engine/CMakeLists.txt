@@ -1,5 +1,6 @@
-# engine: running envs at scale -- rendering, trivial policies, records, benchmarks, and (later)
-# evaluation and training loops.
+# engine: running envs at scale -- local planners (trivial policies, DWA, the teachers), global
+# replanning, evaluation, episode records, trajectory files and rendering. The training loop
+# lives in learner/.
 add_library(socnav_engine
   render.cc
   policies.cc
