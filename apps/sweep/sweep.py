@@ -105,11 +105,6 @@ class Sweeper:
             kwargs = {"connect_args": {"timeout": 60}}
         elif store.kind(self.url) == "postgresql":
             kwargs = {"pool_pre_ping": True}
-        try:
-            storage = optuna.storages.RDBStorage(self.url, engine_kwargs=kwargs)
-        except Exception as e:
-            raise SweepError(f"sweep.storage: cannot open {self.masker.masked_url}: "
-                             + self.masker.mask(str(e).splitlines()[0])) from None
         seed = sw.sampler["seed"]
         if sw.sampler["type"] == "tpe":
             sampler = optuna.samplers.TPESampler(
@@ -121,7 +116,13 @@ class Sweeper:
                                                  n_warmup_steps=sw.pruner["warmup_steps"])
         else:
             pruner = optuna.pruners.NopPruner()
-        self.cs = store.CriticalSection(self.url, sw.name)
+        try:
+            self.cs = store.CriticalSection(self.url, sw.name)
+            with self.cs.held():  # two processes creating the tables at once would collide
+                storage = optuna.storages.RDBStorage(self.url, engine_kwargs=kwargs)
+        except Exception as e:
+            raise SweepError(f"sweep.storage: cannot open {self.masker.masked_url}: "
+                             + self.masker.mask(str(e).splitlines()[0])) from None
         with self.cs.held():
             if not create:
                 try:
@@ -421,11 +422,20 @@ def main(argv):
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     a = parse_args(argv)
     try:
+        try:
+            import optuna  # noqa: F401
+            import yaml  # noqa: F401
+        except ImportError as e:
+            raise SweepError(f"sweep: {sys.executable} lacks {e.name} (scripts/setup.sh installs "
+                             "python3-optuna, python3-yaml, python3-matplotlib)") from None
         s = Sweeper(a)
         return s.status() if a.status else s.run()
     except SweepError as e:
         print(masker.mask(f"socnav: error: {e}"), file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C before the trials started (their handler is not set yet)
+        print("sweep: interrupted before any trial started", file=sys.stderr)
+        return 130
     except Exception as e:  # the storage went away, ...: one line, without the password
         import traceback
         if os.environ.get("SOCNAV_SWEEP_DEBUG"):

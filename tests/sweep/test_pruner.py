@@ -13,7 +13,8 @@ def test_median_pruner_stops_lr0(tmp_path, socnav):
         trials=3, trial_budget={"steps": 5000},
         pruner={"type": "median", "warmup_steps": 1000, "startup_trials": 2})
     out = tmp_path / "out"
-    r = run(sweep_cmd(socnav, sweep, out, "--workers", 1, "--threads", 2))
+    # One thread: the synchronous mode, where a run is a pure function of its config.
+    r = run(sweep_cmd(socnav, sweep, out, "--workers", 1, "--threads", 1))
     assert r.returncode == 0, r.stdout + r.stderr
     rows = {float(x["params.learner.actor_lr"]): x for x in csv_rows(out)}
     assert rows[0.003]["state"] == "complete" and rows[0.002]["state"] == "complete", rows
