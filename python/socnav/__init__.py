@@ -9,12 +9,38 @@
 
 See python/README.md. Importing socnav does not load torch; socnav.Policy does.
 """
-from . import _core
-from ._config import override_list
-from ._errors import ConfigError, Error, InputError, MissingFileError, UsageError
-from ._policy import Policy, learner_module
-from ._spaces import GYMNASIUM, Box, Dict
-from ._vector_env import VectorEnv
+import os as _os
+
+
+def _thread_environment():
+    """OpenMP threads that wait must sleep, not spin: a spinning thread on a shared 2-core
+    machine slowed a 2-thread env step up to 10x (as `socnav` itself does, apps/socnav/main.cc).
+    libgomp reads OMP_WAIT_POLICY once, when it is loaded: by _core below, unless something
+    (torch) loaded it before."""
+    if "OMP_WAIT_POLICY" in _os.environ:
+        return
+    try:
+        with open("/proc/self/maps") as f:
+            loaded = "libgomp" in f.read()
+    except OSError:
+        loaded = False
+    if loaded:
+        import warnings
+        warnings.warn("socnav: libgomp was loaded before socnav (e.g. by torch) without "
+                      "OMP_WAIT_POLICY=passive; env steps with threads > 1 may run far slower on "
+                      "a busy machine: import socnav first or export OMP_WAIT_POLICY=passive",
+                      stacklevel=3)
+    _os.environ["OMP_WAIT_POLICY"] = "passive"
+
+
+_thread_environment()
+
+from . import _core  # noqa: E402
+from ._config import override_list  # noqa: E402
+from ._errors import ConfigError, Error, InputError, MissingFileError, UsageError  # noqa: E402
+from ._policy import Policy, learner_module  # noqa: E402
+from ._spaces import GYMNASIUM, Box, Dict  # noqa: E402
+from ._vector_env import VectorEnv  # noqa: E402
 
 __all__ = [
     "VectorEnv", "Policy", "evaluate", "load_map", "Box", "Dict", "Error", "ConfigError",
