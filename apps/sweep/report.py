@@ -139,7 +139,8 @@ def summary_md(rs, sweep, study, url_masked, command, out_dir, eval_hint):
                   + ". Its full config is `best.yaml`:", "", "```bash",
                   f"socnav train {os.path.join(out_dir, 'best.yaml')} --out runs/{sweep.name}-best",
                   eval_hint(b), "```", ""]
-    imp, why = importances(study)
+    imp, why = importances(study) if study is not None else (None, "computed at the end of "
+                                                              "the sweep")
     lines += ["## Parameter importances (fANOVA)", ""]
     if imp:
         lines += ["| parameter | importance |", "|---|---|"]

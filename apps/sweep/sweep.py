@@ -26,6 +26,8 @@ from spec import SweepError  # noqa: E402
 # budget (measured on the 2-core machine, apps/sweep/README.md "Workers and threads": 2 trials of
 # 1 thread gave 100-120 trials/hour where 1 trial of 2 threads gave 83-115).
 THREADS_PER_WORKER = 1
+# The importances and the pictures are rewritten at the end and at most this often.
+FULL_REPORT_S = 300
 
 masker = store.Masker("")
 
@@ -93,6 +95,7 @@ class Sweeper:
         self.stop_signal = 0
         self.jobs = []
         self.last_report = 0.0
+        self.last_full_report = time.time()
 
     # -- the study -------------------------------------------------------------------------------
     def open_study(self, create):
@@ -263,7 +266,7 @@ class Sweeper:
                     j.trial.set_user_attr("lease", store.new_lease(sw.lease_seconds))
                     j.trial.set_user_attr("runs", j.summaries())
             if time.time() - self.last_report > 60:
-                self.write_reports(plots=False)
+                self.write_reports(full=time.time() - self.last_full_report > FULL_REPORT_S)
             time.sleep(0.25)
 
         if self.stop_signal:
@@ -272,12 +275,12 @@ class Sweeper:
                 j.trial.set_user_attr("runs", j.summaries())
                 j.trial.set_user_attr("lease", store.released_lease())
                 stopped.append(str(j.number))
-            self.write_reports(plots=True)
+            self.write_reports(full=True)
             what = "interrupted" if self.stop_signal == signal.SIGINT else "terminated"
             say(f"{what}; " + (f"trial(s) {', '.join(stopped)} stopped with checkpoints; "
                                if stopped else "") + "the same command resumes the sweep")
             return 128 + self.stop_signal
-        self.write_reports(plots=True)
+        self.write_reports(full=True)
         rs = report.rows(self.study, sw, {})
         say(f"done: {len(rs)} of {sw.total()} trials in the study; {self.out}/summary.md")
         return 0
@@ -316,7 +319,7 @@ class Sweeper:
         say(f"trial {j.number}: {state}" + (f", {self.sweep.objective['metric']} {value:g}"
                                             if value is not None else "")
             + (f" ({j.error})" if state == "failed" and j.error else ""))
-        self.write_reports(plots=True)
+        self.write_reports(full=time.time() - self.last_full_report > FULL_REPORT_S)
 
     # -- outputs ---------------------------------------------------------------------------------
     def write_resolved_sweep(self):
@@ -376,17 +379,21 @@ class Sweeper:
         self._best_cache = cache
         return cfg
 
-    def write_reports(self, plots):
+    def write_reports(self, full):
+        """trials.csv, summary.md and best.yaml; with `full` also the importances (fANOVA fits a
+        forest) and the pictures, at the end and at most every FULL_REPORT_S seconds."""
         sw = self.sweep
         self.last_report = time.time()
+        if full:
+            self.last_full_report = time.time()
         live = {j.number: j.summaries() for j in self.jobs}
         rs = report.rows(self.study, sw, live)
         out = self.out
         trials.write_atomic(os.path.join(out, "trials.csv"),
                             self.masker.mask(report.trials_csv(rs, sw)))
         trials.write_atomic(os.path.join(out, "summary.md"), self.masker.mask(report.summary_md(
-            rs, sw, self.study, self.masker.masked_url, command_line(self.a), out,
-            self.eval_hint)))
+            rs, sw, self.study if full else None, self.masker.masked_url, command_line(self.a),
+            out, self.eval_hint)))
         b = report.best_row(rs, sw.objective["direction"])
         if b is not None:
             cfg = self.best_config(b)
@@ -399,7 +406,7 @@ class Sweeper:
                           f"socnav train best.yaml --out runs/{sw.name}-best"]
                 trials.write_atomic(os.path.join(out, "best.yaml"), self.masker.mask(
                     report.best_yaml(cfg, b, sw, header)))
-        if plots:
+        if full:
             report.plots(rs, sw, out)
 
     def status(self):
@@ -422,13 +429,12 @@ def main(argv):
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     a = parse_args(argv)
     try:
-        try:
+        s = Sweeper(a)
+        try:  # after the sweep file's checks, which do without it
             import optuna  # noqa: F401
-            import yaml  # noqa: F401
         except ImportError as e:
             raise SweepError(f"sweep: {sys.executable} lacks {e.name} (scripts/setup.sh installs "
-                             "python3-optuna, python3-yaml, python3-matplotlib)") from None
-        s = Sweeper(a)
+                             "python3-optuna, python3-matplotlib, python3-sklearn)") from None
         return s.status() if a.status else s.run()
     except SweepError as e:
         print(masker.mask(f"socnav: error: {e}"), file=sys.stderr)

@@ -5,6 +5,7 @@ import ctypes
 import json
 import os
 import re
+import shlex
 import signal
 import statistics
 import subprocess
@@ -123,7 +124,7 @@ class Run:
         cmd = self.command()
         log = open(os.path.join(self.dir, LOG_FILE), "a")
         log.write(f"# {time.strftime('%Y-%m-%d %H:%M:%S')} {store.HOST}:{os.getpid()}: "
-                  + " ".join(cmd) + "\n")
+                  + shlex.join(cmd) + "\n")
         log.flush()
         parent = os.getpid()
         self.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,

@@ -31,7 +31,9 @@ def socnav():
     return socnav_binary()
 
 
-ENV = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONDONTWRITEBYTECODE="1")
+# OMP_WAIT_POLICY as socnav sets it for itself, so that it does not re-execute itself each start.
+ENV = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_WAIT_POLICY="passive",
+           PYTHONDONTWRITEBYTECODE="1")
 
 
 def write_sweep(path, **changes):

@@ -20,7 +20,7 @@ def test_grid_two_workers(tmp_path, socnav):
     assert sorted(int(row["number"]) for row in rows) == [0, 1, 2, 3]
     for row in rows:
         assert row["state"] == "complete", row
-        assert int(row["env_steps"]) == 3000, row
+        assert int(row["env_steps"]) == 2000, row
         assert row["objective"] != ""
         folder = out / "trials" / row["number"]
         assert (folder / "checkpoints" / "best.ckpt").exists()

@@ -13,7 +13,7 @@ from conftest import csv_rows, read, run, sessions, start, sweep_cmd, wait_for, 
 def test_kill9_recovery(tmp_path, socnav, killer):
     sweep = write_sweep(tmp_path / "grid.yaml", trials=2, trial_budget={"steps": 4000})
     out = tmp_path / "out"
-    cmd = sweep_cmd(socnav, sweep, out, "--workers", 1, "--threads", 2)
+    cmd = sweep_cmd(socnav, sweep, out, "--workers", 1, "--threads", 1)
     log = tmp_path / "first.log"
     p = start(cmd, log)
     killer.append(p)

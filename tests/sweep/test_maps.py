@@ -5,6 +5,7 @@ in ../shared/maps/igibson)."""
 import os
 
 import pytest
+import yaml
 
 from conftest import SOURCE, csv_rows, read, run, sweep_cmd, write_sweep
 
@@ -58,15 +59,26 @@ def test_sweep_on_each_kind_of_map(tmp_path, socnav, kind):
     scenes = {"proc": "proc", "igibson": "igibson", "ros": None}[kind]
     if kind == "ros":
         scenes = ros_scene_set(str(tmp_path))
-    sweep = write_sweep(tmp_path / "maps.yaml", name=f"maps-{kind}", trials=1,
+    # On proc, the trial has two seeds, run side by side (trials/0-s0, trials/0-s1).
+    seeds = 2 if kind == "proc" else 1
+    sweep = write_sweep(tmp_path / "maps.yaml", name=f"maps-{kind}", trials=1, seeds=seeds,
                         trial_budget={"steps": 1000})
     out = tmp_path / "out"
-    r = run(sweep_cmd(socnav, sweep, out, "--workers", 1, "--threads", 2, f"env.scenes={scenes}"))
+    r = run(sweep_cmd(socnav, sweep, out, "--workers", seeds, "--threads", 2,
+                      f"env.scenes={scenes}"))
     assert r.returncode == 0, r.stdout + r.stderr
     rows = csv_rows(out)
-    assert len(rows) == 1 and rows[0]["state"] == "complete", rows
-    cfg = read(out / "trials" / "0" / "config.yaml")
-    assert f"scenes: {scenes}" in cfg
-    # Validation ran on that kind's val split.
-    assert (out / "trials" / "0" / "validation.jsonl").stat().st_size > 0
+    assert len(rows) == seeds and all(x["state"] == "complete" for x in rows), rows
+    assert [x["seed"] for x in rows] == [str(i) for i in range(seeds)]
+    folders = ["0"] if seeds == 1 else ["0-s0", "0-s1"]
+    assert [x["folder"] for x in rows] == [f"trials/{f}" for f in folders]
+    for i, f in enumerate(folders):
+        cfg = read(out / "trials" / f / "config.yaml")
+        assert f"scenes: {scenes}" in cfg
+        c = yaml.safe_load(cfg)  # the seeds of (trial 0, seed i)
+        assert c["train"]["seed"] == i and c["env"]["seed"] == i and c["learner"]["seed"] == i
+        # Validation ran on that kind's val split.
+        assert (out / "trials" / f / "validation.jsonl").stat().st_size > 0
     assert f"scenes: {scenes}" in read(out / "best.yaml")
+    if seeds > 1:
+        assert "| 1 | 0 | complete |" in read(out / "summary.md")

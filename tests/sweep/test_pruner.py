@@ -10,7 +10,7 @@ def test_median_pruner_stops_lr0(tmp_path, socnav):
     sweep = write_sweep(
         tmp_path / "prune.yaml", name="prune",
         space={"learner.actor_lr": {"type": "categorical", "choices": [0.003, 0.002, 0.0]}},
-        trials=3, trial_budget={"steps": 5000},
+        trials=3, trial_budget={"steps": 4000},
         pruner={"type": "median", "warmup_steps": 1000, "startup_trials": 2})
     out = tmp_path / "out"
     # One thread: the synchronous mode, where a run is a pure function of its config.
@@ -21,7 +21,7 @@ def test_median_pruner_stops_lr0(tmp_path, socnav):
     assert float(rows[0.003]["objective"]) > 0  # the working rates do learn something
     bad = rows[0.0]
     assert bad["state"] == "pruned", (rows, r.stdout)
-    assert int(bad["env_steps"]) < 5000
+    assert int(bad["env_steps"]) < 4000
     assert re.search(r"trial 2: pruned at \d+ env steps", r.stdout)
     folder = sweep.replace("prune.yaml", "") + "out/trials/2"
     assert len(sessions(folder)) == 1

@@ -7,9 +7,9 @@ from conftest import csv_rows, read, run, sessions, start, sweep_cmd, wait_for, 
 
 
 def test_sigterm_then_resume(tmp_path, socnav, killer):
-    sweep = write_sweep(tmp_path / "grid.yaml")
+    sweep = write_sweep(tmp_path / "grid.yaml", trials=3, trial_budget={"steps": 4000})
     out = tmp_path / "out"
-    cmd = sweep_cmd(socnav, sweep, out, "--workers", 1, "--threads", 2)
+    cmd = sweep_cmd(socnav, sweep, out, "--workers", 1, "--threads", 1)
     log = tmp_path / "first.log"
     p = start(cmd, log)
     killer.append(p)
@@ -24,22 +24,22 @@ def test_sigterm_then_resume(tmp_path, socnav, killer):
     rows = {int(r["number"]): r for r in csv_rows(out)}
     assert rows[0]["state"] == "complete" and rows[1]["state"] == "running", rows
     stopped_at = int(rows[1]["env_steps"])
-    assert 0 < stopped_at < 3000
+    assert 0 < stopped_at < 4000
     assert "checkpoint saved" in read(out / "trials" / "1" / "sweep-train.log")
     status = run(sweep_cmd(socnav, sweep, out, "--status"))
-    assert "2 of 4 trials: 1 complete, 0 pruned, 0 failed, 1 running" in status.stdout
+    assert "2 of 3 trials: 1 complete, 0 pruned, 0 failed, 1 running" in status.stdout
     assert "stopped" in status.stdout
 
     r = run(cmd)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "trial 1: taken over from stopped" in r.stdout, r.stdout
     rows = csv_rows(out)
-    assert sorted(int(x["number"]) for x in rows) == [0, 1, 2, 3]
-    assert all(x["state"] == "complete" and int(x["env_steps"]) == 3000 for x in rows), rows
+    assert sorted(int(x["number"]) for x in rows) == [0, 1, 2]
+    assert all(x["state"] == "complete" and int(x["env_steps"]) == 4000 for x in rows), rows
     points = {(x["params.learner.actor_lr"], x["params.train.updates_per_step"]) for x in rows}
-    assert len(points) == 4
-    # Trial 0 ran once; trial 1 twice, the second session resuming its checkpoint; 2 and 3 once.
+    assert len(points) == 3
+    # Trial 0 ran once; trial 1 twice, the second session resuming its checkpoint; trial 2 once.
     assert len(sessions(out / "trials" / "0")) == 1
     s1 = sessions(out / "trials" / "1")
     assert len(s1) == 2 and "--resume" in s1[1] and "--resume" not in s1[0]
-    assert all(len(sessions(out / "trials" / str(n))) == 1 for n in (2, 3))
+    assert len(sessions(out / "trials" / "2")) == 1

@@ -30,5 +30,5 @@ sweep:
     train.updates_per_step: {type: categorical, choices: [0.25, 0.5]}
   sampler: grid
   trials: 4
-  trial_budget: {steps: 3000}
+  trial_budget: {steps: 2000}
   objective: {metric: validation_sr, reduce: best, direction: maximize}
