@@ -37,11 +37,16 @@ namespace config_detail {
 
 std::string Describe(const YAML::Node& node) {
   switch (node.Type()) {
-    case YAML::NodeType::Map: return "a map";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
-    case YAML::NodeType::Null: return "nothing";
-    default: return "an undefined value";
+    case YAML::NodeType::Map:
+      return "a map";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Scalar:
+      return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Null:
+      return "nothing";
+    default:
+      return "an undefined value";
   }
 }
 
@@ -90,7 +95,8 @@ YAML::Node LoadFileTree(const std::filesystem::path& path, int depth) {
   try {
     node = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw InputError(path.string(), "invalid YAML: " + e.msg + " at line " + std::to_string(e.mark.line + 1));
+    throw InputError(path.string(),
+                     "invalid YAML: " + e.msg + " at line " + std::to_string(e.mark.line + 1));
   }
   if (node.IsNull()) return YAML::Node(YAML::NodeType::Map);
   if (!node.IsMap()) throw InputError(path.string(), "the top level must be a map of sections");
@@ -138,7 +144,8 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment) {
   chain.back()[parts.back()] = parsed;
 }
 
-YAML::Node LoadYamlTree(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+YAML::Node LoadYamlTree(const std::filesystem::path& path,
+                        const std::vector<std::string>& overrides) {
   YAML::Node root = path.empty() ? YAML::Node(YAML::NodeType::Map) : LoadFileTree(path, 0);
   for (const auto& o : overrides) ApplyOverride(root, o);
   return root;

@@ -71,10 +71,14 @@ T ScalarAs(const YAML::Node& node, const std::string& key, const char* type_name
 
 template <class T>
 constexpr const char* TypeName() {
-  if constexpr (std::is_same_v<T, bool>) return "a boolean";
-  else if constexpr (std::is_integral_v<T>) return "an integer";
-  else if constexpr (std::is_floating_point_v<T>) return "a number";
-  else return "a string";
+  if constexpr (std::is_same_v<T, bool>)
+    return "a boolean";
+  else if constexpr (std::is_integral_v<T>)
+    return "an integer";
+  else if constexpr (std::is_floating_point_v<T>)
+    return "a number";
+  else
+    return "a string";
 }
 
 }  // namespace config_detail
@@ -82,7 +86,8 @@ constexpr const char* TypeName() {
 // Reads a YAML node into a config struct. Tracks the keys it knows so unknown ones are errors.
 class ConfigReader {
  public:
-  ConfigReader(const YAML::Node& node, std::string prefix) : node_(node), prefix_(std::move(prefix)) {}
+  ConfigReader(const YAML::Node& node, std::string prefix)
+      : node_(node), prefix_(std::move(prefix)) {}
 
   template <class T>
   void Field(const char* name, T& value, Range range = {}) {
@@ -91,13 +96,16 @@ class ConfigReader {
     if (!child.IsDefined() || child.IsNull()) return;
     const std::string key = prefix_ + name;
     if constexpr (requires { value.Visit(*this); }) {
-      if (!child.IsMap()) config_detail::Fail(key, "expected a section (a map), got " + config_detail::Describe(child));
+      if (!child.IsMap())
+        config_detail::Fail(key,
+                            "expected a section (a map), got " + config_detail::Describe(child));
       ConfigReader sub(child, key + ".");
       value.Visit(sub);
       sub.CheckUnknown();
     } else if constexpr (config_detail::IsVector<T>::value) {
       using E = typename T::value_type;
-      if (!child.IsSequence()) config_detail::Fail(key, "expected a list, got " + config_detail::Describe(child));
+      if (!child.IsSequence())
+        config_detail::Fail(key, "expected a list, got " + config_detail::Describe(child));
       value.clear();
       for (size_t i = 0; i < child.size(); ++i) {
         const std::string ik = key + "[" + std::to_string(i) + "]";
@@ -107,7 +115,8 @@ class ConfigReader {
       }
     } else {
       value = config_detail::ScalarAs<T>(child, key, config_detail::TypeName<T>());
-      if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) CheckRange(key, double(value), range);
+      if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>)
+        CheckRange(key, double(value), range);
     }
   }
 
@@ -118,6 +127,14 @@ class ConfigReader {
     std::string list;
     for (const auto& c : one_of.choices) list += (list.empty() ? "" : ", ") + c;
     config_detail::Fail(prefix_ + name, "'" + value + "' is not one of: " + list);
+  }
+
+  // A key that moved: its use is an error naming its new place (old run folders and command
+  // lines then say what to write instead).
+  void Moved(const char* name, const std::string& new_key) {
+    known_.push_back(name);
+    if (node_[name].IsDefined())
+      throw ConfigError("config key '" + prefix_ + name + "' has moved: use '" + new_key + "'");
   }
 
   // Every key in the node that no Field asked for is an error naming the nearest valid key.
@@ -152,6 +169,7 @@ class ConfigWriter {
     }
   }
   void Field(const char* name, std::string& value, const OneOf&) { Field(name, value); }
+  void Moved(const char*, const std::string&) {}
 
  private:
   YAML::Emitter& out_;
@@ -159,7 +177,8 @@ class ConfigWriter {
 
 // Loads a YAML file (empty path: no file, defaults only) and applies `key.sub=value` overrides.
 // A file may start with `extends: other.yaml` (relative to itself) to inherit another preset.
-YAML::Node LoadYamlTree(const std::filesystem::path& path, const std::vector<std::string>& overrides);
+YAML::Node LoadYamlTree(const std::filesystem::path& path,
+                        const std::vector<std::string>& overrides);
 
 // Sets `dotted.key` to `value` (parsed as YAML) in `root`; a malformed override is an error.
 void ApplyOverride(YAML::Node& root, const std::string& assignment);

@@ -57,8 +57,7 @@ Image ReadPgm(const std::string& data, const std::string& path) {
   } else {
     ++pos;  // exactly one whitespace byte after maxval
     const size_t bpp = maxval > 255 ? 2 : 1;
-    if (data.size() < pos + img.pixels.size() * bpp)
-      throw InputError(path, "PGM data truncated");
+    if (data.size() < pos + img.pixels.size() * bpp) throw InputError(path, "PGM data truncated");
     for (size_t i = 0; i < img.pixels.size(); ++i) {
       long v = static_cast<unsigned char>(data[pos + i * bpp]);
       if (bpp == 2) v = (v << 8) | static_cast<unsigned char>(data[pos + i * 2 + 1]);

@@ -11,9 +11,11 @@ namespace socnav {
 struct Image {
   int width = 0;
   int height = 0;
-  int channels = 1;  // 1 grey, 3 RGB
+  int channels = 1;             // 1 grey, 3 RGB
   std::vector<uint8_t> pixels;  // height * width * channels
-  uint8_t& at(int row, int col, int ch = 0) { return pixels[(size_t(row) * width + col) * channels + ch]; }
+  uint8_t& at(int row, int col, int ch = 0) {
+    return pixels[(size_t(row) * width + col) * channels + ch];
+  }
   uint8_t at(int row, int col, int ch = 0) const {
     return pixels[(size_t(row) * width + col) * channels + ch];
   }

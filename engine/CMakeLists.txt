@@ -6,9 +6,12 @@ add_library(socnav_engine
   policies.cc
   takeover.cc
   records.cc
+  progress.cc
   replanner.cc
   dwa.cc
   eval.cc
+  eval_folder.cc
+  trajectories.cc
   hdf5.cc
 )
 target_link_libraries(socnav_engine PUBLIC socnav_envs)

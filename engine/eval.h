@@ -9,7 +9,7 @@
 //
 // Outputs in out_dir: config.yaml, episodes.csv, summary.json, table.md (and trajectories.h5
 // with eval.trajectories). Progress is appended to episodes.partial.jsonl, so a stopped run
-// resumes where it was.
+// resumes where it was (engine/eval_folder.h); the folder belongs to one process at a time.
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -119,7 +119,8 @@ struct EvalOptions {
 struct EvalResult {
   bool complete = false;  // false: stopped; episodes.partial.jsonl holds the progress
   int64_t done = 0, total = 0, resumed = 0;
-  std::string table_md;  // when complete
+  std::string table_md;    // when complete
+  nlohmann::json summary;  // when complete: what summary.json holds
 };
 
 // Runs (or resumes) the evaluation. UsageError for an output folder that holds a finished run

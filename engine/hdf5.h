@@ -1,7 +1,8 @@
 #pragma once
 // A thin C++ layer over the HDF5 C API: RAII handles for files, groups, datasets and
-// attributes, and typed reads/writes of N-D datasets (float, double, int32, int64, uint64, uint8) and scalar
-// attributes (int64, double, string). Errors are InputError naming the file and the object.
+// attributes, and typed reads/writes of N-D datasets (float, double, int32, int64, uint64, uint8)
+// and scalar attributes (int64, double, string). Errors are InputError naming the file and the
+// object.
 //
 //   h5::File file = h5::File::Create("out.h5");
 //   h5::Group g = file.CreateGroup("episodes").CreateGroup("0");

@@ -21,8 +21,11 @@ class LocalPolicy {
   virtual std::string name() const = 0;
 };
 
-// Factory for the names above; UsageError for an unknown one.
+struct DwaConfig;
+
+// The one factory for the names above, given the run's config sections: "dwa" reads `dwa`
+// wherever it appears ("yield:dwa" too). UsageError for an unknown name.
 std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const WorldConfig& config,
-                                             uint64_t seed);
+                                             const DwaConfig& dwa, uint64_t seed);
 
 }  // namespace socnav

@@ -62,7 +62,8 @@ std::map<std::string, LocalPolicyFactory>& Registry() {
 
 class TrivialLocalPolicy : public LocalPolicy {
  public:
-  TrivialLocalPolicy(TrivialPolicy p, std::string name, uint64_t seed) : p_(p), name_(std::move(name)), seed_(seed) {}
+  TrivialLocalPolicy(TrivialPolicy p, std::string name, uint64_t seed)
+      : p_(p), name_(std::move(name)), seed_(seed) {}
   void Act(BatchEnv& env, int64_t step) override { ActTrivial(p_, env, seed_, step); }
   std::string name() const override { return name_; }
 
@@ -80,17 +81,17 @@ void RegisterLocalPolicyFactory(const std::string& prefix, LocalPolicyFactory fa
 }
 
 std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const WorldConfig& config,
-                                             uint64_t seed) {
+                                             const DwaConfig& dwa, uint64_t seed) {
   if (spec == "random" || spec == "straight")
     return std::make_unique<TrivialLocalPolicy>(ParseTrivialPolicy(spec), spec, seed);
-  if (spec == "dwa") return MakeDwaPolicy(DwaConfig{}, config);
+  if (spec == "dwa") return MakeDwaPolicy(dwa, config);
   const bool aside = spec.rfind("aside:", 0) == 0;
   if (aside || spec.rfind("yield:", 0) == 0) {
     TakeoverConfig tc;
     tc.stall_steps = 50;
-    tc.mode = aside ? TakeoverMode::kAside : TakeoverMode::kYield;
+    tc.mode = aside ? "aside" : "yield";
     tc.straight_fallback = false;
-    return MakeYieldRecovery(MakeLocalPolicy(spec.substr(6), config, seed), tc);
+    return MakeYieldRecovery(MakeLocalPolicy(spec.substr(6), config, dwa, seed), tc);
   }
   const size_t colon = spec.find(':');
   if (colon != std::string::npos) {
@@ -101,9 +102,10 @@ std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const Worl
       auto it = Registry().find(prefix);
       if (it != Registry().end()) factory = it->second;
     }
-    if (factory) return factory(spec.substr(colon + 1), config, seed);
+    if (factory) return factory(spec.substr(colon + 1), config, dwa, seed);
     if (prefix == "sac" || prefix == "sac-sample")
-      throw UsageError("local planner '" + spec + "': " + prefix + ":<checkpoint> needs the "
+      throw UsageError("local planner '" + spec + "': " + prefix +
+                       ":<checkpoint> needs the "
                        "learner, which this program did not register");
   }
   throw UsageError("local planner '" + spec +

@@ -12,7 +12,7 @@ namespace socnav {
 
 // Builds the policy for "<prefix>:<arg>" from arg.
 using LocalPolicyFactory = std::function<std::unique_ptr<LocalPolicy>(
-    const std::string& arg, const WorldConfig& config, uint64_t seed)>;
+    const std::string& arg, const WorldConfig& config, const DwaConfig& dwa, uint64_t seed)>;
 
 // Registers (or replaces) the factory of a prefix; thread-safe.
 void RegisterLocalPolicyFactory(const std::string& prefix, LocalPolicyFactory factory);

@@ -81,7 +81,8 @@ struct Replanner::Impl {
       done_cv.notify_all();  // queue space for a waiting eval-mode Update
       Slot& s = *slots[size_t(e)];
       planner.Plan(s.req, &s.result);
-      const double ms = std::chrono::duration<double, std::milli>(Clock::now() - s.enqueued).count();
+      const double ms =
+          std::chrono::duration<double, std::milli>(Clock::now() - s.enqueued).count();
       {
         std::lock_guard<std::mutex> lock(mu);
         ++completed;
@@ -117,9 +118,12 @@ struct Replanner::Impl {
     }
     ++c.fallbacks;
     s.retry_step = s.request_step + config.fallback_backoff_steps;
-    if (s.result.fallback == PlanFallback::kTooLong) ++c.fallback_too_long;
-    else if (s.result.fallback == PlanFallback::kStartBlocked) ++c.fallback_start_blocked;
-    else ++c.fallback_no_path;
+    if (s.result.fallback == PlanFallback::kTooLong)
+      ++c.fallback_too_long;
+    else if (s.result.fallback == PlanFallback::kStartBlocked)
+      ++c.fallback_start_blocked;
+    else
+      ++c.fallback_no_path;
   }
 
   // Snapshots env e into its slot and queues it when the trigger holds. True when queued.
@@ -138,9 +142,8 @@ struct Replanner::Impl {
       req.AddPed(crowd.px[size_t(k)], crowd.py[size_t(k)], crowd.vx[size_t(k)],
                  crowd.vy[size_t(k)]);
     }
-    if (req.num_peds == 0 ||
-        !ReplanTriggered(config, env.waypoints(e), env.num_waypoints(e), req.peds.data(),
-                         req.num_peds))
+    if (req.num_peds == 0 || !ReplanTriggered(config, env.waypoints(e), env.num_waypoints(e),
+                                              req.peds.data(), req.num_peds))
       return false;
     const RobotState& robot = env.robot(e);
     req.map = &env.map_of(e);

@@ -41,14 +41,15 @@ namespace socnav {
 // lethal_radius_m, trigger_distance_m, trigger_waypoints, length_slack, start_escape_radius_m
 // and the ppp.* sub-section), all at the same level.
 struct GlobalPlannerConfig : GlobalPlanParams {
-  std::string planner = "none";  // none | astar | ppp
-  std::string mode = "train";    // train | eval
-  int latency_steps = 2;         // eval mode: steps between a request and its plan's use
-  int threads = 1;               // planner worker threads
-  int queue_capacity = 256;      // bounded request queue; full: train refuses, eval waits
+  std::string planner = "none";    // none | astar | ppp
+  std::string mode = "train";      // train | eval
+  int latency_steps = 2;           // eval mode: steps between a request and its plan's use
+  int threads = 1;                 // planner worker threads
+  int queue_capacity = 256;        // bounded request queue; full: train refuses, eval waits
   int fallback_backoff_steps = 5;  // after a fallback, no new request for this many steps
                                    // (0: retry every step while triggered, as the paper's code)
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v.Field("planner", planner, OneOf{{"none", "astar", "ppp"}});
     v.Field("mode", mode, OneOf{{"train", "eval"}});
     v.Field("latency_steps", latency_steps, Range{0, 10000});
@@ -62,14 +63,14 @@ struct GlobalPlannerConfig : GlobalPlanParams {
 // Over the replanner's life. Always requests == applied + fallbacks + stale + awaiting; after
 // Drain() also completed == requests. Every trigger is either a request or refused.
 struct ReplanCounters {
-  int64_t requests = 0;      // triggers that produced a request
-  int64_t completed = 0;     // plans computed
-  int64_t applied = 0;       // plans that became the env's waypoints
-  int64_t dropped = 0;       // stale + refused
-  int64_t fallbacks = 0;     // no path, or too long for the remaining steps: old waypoints kept
+  int64_t requests = 0;   // triggers that produced a request
+  int64_t completed = 0;  // plans computed
+  int64_t applied = 0;    // plans that became the env's waypoints
+  int64_t dropped = 0;    // stale + refused
+  int64_t fallbacks = 0;  // no path, or too long for the remaining steps: old waypoints kept
   double latency_p50_ms = 0, latency_p95_ms = 0, latency_p99_ms = 0;  // request to result
-  int64_t stale = 0;         // results dropped: the episode ended or a newer request exists
-  int64_t refused = 0;       // triggers refused because the queue was full (train mode)
+  int64_t stale = 0;    // results dropped: the episode ended or a newer request exists
+  int64_t refused = 0;  // triggers refused because the queue was full (train mode)
   int64_t fallback_no_path = 0, fallback_too_long = 0, fallback_start_blocked = 0;
   int64_t in_flight = 0;     // requests queued or being planned now
   int64_t awaiting = 0;      // requests not yet taken by Update (in flight or ready)

@@ -46,7 +46,9 @@ void DriveToPoint(const RobotState& robot, double tx, double ty, float* action) 
 }
 
 Takeover::Takeover(const TakeoverConfig& config, int num_envs)
-    : config_(config), slots_(static_cast<size_t>(num_envs)) {}
+    : config_(config),
+      mode_(ParseTakeoverMode(config.mode, "train.teacher.mode")),
+      slots_(static_cast<size_t>(num_envs)) {}
 
 void Takeover::Anchor(const RobotState& r, Slot& s) {
   s.ax = r.x;
@@ -114,12 +116,11 @@ bool Takeover::AsideTarget(const RobotState& r, const YieldScene& scene, double*
   return false;
 }
 
-void Takeover::StartYield(const RobotState& r, Slot& s,
-                          const std::function<YieldScene()>& scene) {
+void Takeover::StartYield(const RobotState& r, Slot& s, const std::function<YieldScene()>& scene) {
   s.phase = Phase::kBack;
   s.yield_steps = 0;
   ++yields_;
-  if (config_.mode == TakeoverMode::kAside && scene) {
+  if (mode_ == TakeoverMode::kAside && scene) {
     const YieldScene here = scene();
     // The trail is kept: the robot has not driven back over it.
     if (here.map && AsideTarget(r, here, &s.tx, &s.ty)) return;
@@ -139,8 +140,8 @@ void Takeover::StartYield(const RobotState& r, Slot& s,
   s.trail_len = k + 1;
 }
 
-bool Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool ended,
-                       bool eligible, const std::function<YieldScene()>& scene) {
+bool Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool ended, bool eligible,
+                       const std::function<YieldScene()>& scene) {
   if (config_.stall_steps <= 0) return false;
   Slot& s = slots_[size_t(e)];
   if (ended) {
@@ -174,7 +175,7 @@ bool Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool en
   if (std::hypot(r.x - s.ax, r.y - s.ay) > kStallRadius) {
     Anchor(r, s);
   } else if (eligible && ++s.steps >= config_.stall_steps) {
-    if (config_.mode != TakeoverMode::kStraight && nearest_ped_m <= config_.yield_radius_m) {
+    if (mode_ != TakeoverMode::kStraight && nearest_ped_m <= config_.yield_radius_m) {
       StartYield(r, s, scene);
       return true;
     }
@@ -189,8 +190,7 @@ bool Takeover::Observe(int e, const RobotState& r, double nearest_ped_m, bool en
   return false;
 }
 
-bool Takeover::Act(int e, const RobotState& robot, const float* vector_obs,
-                   float* action) const {
+bool Takeover::Act(int e, const RobotState& robot, const float* vector_obs, float* action) const {
   const Slot& s = slots_[size_t(e)];
   switch (s.phase) {
     case Phase::kPolicy:
@@ -213,7 +213,9 @@ namespace {
 class YieldRecovery : public LocalPolicy {
  public:
   YieldRecovery(std::unique_ptr<LocalPolicy> inner, const TakeoverConfig& config)
-      : inner_(std::move(inner)), config_(config) {}
+      : inner_(std::move(inner)),
+        config_(config),
+        mode_(ParseTakeoverMode(config.mode, "recovery mode")) {}
   void Act(BatchEnv& env, int64_t step) override {
     const int n = env.num_envs();
     if (!takeover_) {
@@ -240,12 +242,13 @@ class YieldRecovery : public LocalPolicy {
                        a + 2 * size_t(e));
   }
   std::string name() const override {
-    return (config_.mode == TakeoverMode::kAside ? "aside:" : "yield:") + inner_->name();
+    return (mode_ == TakeoverMode::kAside ? "aside:" : "yield:") + inner_->name();
   }
 
  private:
   std::unique_ptr<LocalPolicy> inner_;
   TakeoverConfig config_;
+  TakeoverMode mode_;
   std::unique_ptr<Takeover> takeover_;
   std::vector<uint64_t> serials_;
 };

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/config.h"
 #include "engine/local_policy.h"
 #include "envs/batch_env.h"
 
@@ -24,24 +25,35 @@ enum class TakeoverMode { kStraight, kYield, kAside };
 // "straight", "yield" or "aside"; ConfigError naming `key` otherwise.
 TakeoverMode ParseTakeoverMode(const std::string& name, const std::string& key);
 
+// The teacher's settings; as a config section, `train.teacher`.
 struct TakeoverConfig {
-  int stall_steps = 0;            // not 0.3 m from where it was in this many steps (0: off)
-  TakeoverMode mode = TakeoverMode::kStraight;
-  double yield_radius_m = 1.3;    // a stall with the nearest pedestrian this close yields
-  double yield_back_m = 0.8;      // how far back along its own path the robot goes
-  double yield_clear_m = 1.5;     // then it waits until the nearest pedestrian is this far
-  int yield_max_steps = 40;       // or until the yield has lasted this long
-  bool straight_fallback = true;  // a stall with no pedestrian near goes to `straight` (else
-                                  // the count starts again)
+  int stall_steps = 0;               // not 0.3 m from where it was in this many steps (0: off)
+  std::string mode = "straight";     // straight | yield | aside (see above)
+  double yield_radius_m = 1.3;       // a stall with the nearest pedestrian this close yields
+  double yield_back_m = 0.8;         // how far back along its own path the robot goes
+  double yield_clear_m = 1.5;        // then it waits until the nearest pedestrian is this far
+  int yield_max_steps = 40;          // or until the yield has lasted this long
+  bool straight_fallback = true;     // a stall with no pedestrian near goes to `straight` (else
+                                     // the count starts again)
   double yield_aside_clear_m = 1.1;  // aside: this far from the pedestrian's line (two ORCA
                                      // radii and a margin)
+  template <class V>
+  void Visit(V& v) {
+    v.Field("stall_steps", stall_steps, Range{0, 1e9});
+    v.Field("mode", mode, OneOf{{"straight", "yield", "aside"}});
+    v.Field("yield_radius_m", yield_radius_m, Range{0.0, 100.0});
+    v.Field("yield_back_m", yield_back_m, Range{0.0, 100.0});
+    v.Field("yield_clear_m", yield_clear_m, Range{0.0, 100.0});
+    v.Field("yield_max_steps", yield_max_steps, Range{1, 1e9});
+    v.Field("yield_aside_clear_m", yield_aside_clear_m, Range{0.0, 100.0});
+  }
 };
 
 // What the `aside` yield needs to know: the nearest pedestrian, where it wants to go, and where
 // the robot's centre may be. Without a map the yield backs along the path.
 struct YieldScene {
   double ped_x = 0, ped_y = 0;
-  double ped_dx = 0, ped_dy = 0;      // its preferred velocity (0, 0: none)
+  double ped_dx = 0, ped_dy = 0;     // its preferred velocity (0, 0: none)
   const PlanningMap* map = nullptr;  // inflated_free: where the robot may stand
 };
 // The scene of env e's robot (map null when the env has no active pedestrian).
@@ -75,7 +87,7 @@ class Takeover {
 
  private:
   enum class Phase : uint8_t { kPolicy, kStraight, kBack, kWait };
-  static constexpr int kTrail = 24;          // path points kept per slot
+  static constexpr int kTrail = 24;           // path points kept per slot
   static constexpr double kTrailStep = 0.25;  // m between them
   struct Slot {
     double ax = 0, ay = 0;  // the stall anchor
@@ -84,7 +96,7 @@ class Takeover {
     int yield_steps = 0;
     double tx = 0, ty = 0;  // where the yield backs to
     double trail_x[kTrail] = {}, trail_y[kTrail] = {};
-    int trail_len = 0;      // points in use; the newest at trail_len - 1
+    int trail_len = 0;  // points in use; the newest at trail_len - 1
   };
   void Anchor(const RobotState& r, Slot& s);
   void StartYield(const RobotState& r, Slot& s, const std::function<YieldScene()>& scene);
@@ -92,6 +104,7 @@ class Takeover {
   bool AsideTarget(const RobotState& r, const YieldScene& scene, double* tx, double* ty) const;
 
   TakeoverConfig config_;
+  TakeoverMode mode_;
   std::vector<Slot> slots_;
   int64_t takeovers_ = 0, yields_ = 0;
 };

@@ -30,15 +30,14 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
       capacity_(std::max(config.crowd.peds_max, config.crowd.peds_min) + 1),
       crowd_(num_envs, capacity_),
       paths_(num_envs, capacity_) {
-  if (num_envs < 1) throw ConfigError("BatchEnv: num_envs must be at least 1, got " + std::to_string(num_envs));
+  if (num_envs < 1)
+    throw ConfigError("BatchEnv: num_envs must be at least 1, got " + std::to_string(num_envs));
   if (config.crowd.peds_min > config.crowd.peds_max)
     throw ConfigError("config: crowd.peds_min (" + std::to_string(config.crowd.peds_min) +
-                      ") is larger than crowd.peds_max (" + std::to_string(config.crowd.peds_max) + ")");
+                      ") is larger than crowd.peds_max (" + std::to_string(config.crowd.peds_max) +
+                      ")");
   if (maps.empty()) {
-    std::string name = config.env.scenes;
-    if (name == "auto") name = ResolveAutoSceneSet(config.env.split, ResolveMapsDir(config.maps.dir));
-    const SceneSet set = LoadSceneSet(ResolveSceneSetPath(name));
-    Init(set.Split(config.env.split));
+    Init(ResolveScenes(config.env.scenes, config.env.split, ResolveMapsDir(config.maps.dir)));
   } else {
     Init(maps);
   }
@@ -47,20 +46,24 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
 BatchEnv::~BatchEnv() = default;
 
 void BatchEnv::Init(const std::vector<std::string>& maps) {
-  if (maps.empty()) throw ConfigError("BatchEnv: the scene list '" + config_.env.scenes + "' split '" + config_.env.split + "' is empty");
+  if (maps.empty())
+    throw ConfigError("BatchEnv: the scene list '" + config_.env.scenes + "' split '" +
+                      config_.env.split + "' is empty");
   const auto maps_dir = ResolveMapsDir(config_.maps.dir);
   const float reach = OrcaObstacleReach(config_.orca);
   const Connectivity conn = ParseConnectivity(config_.planner.connectivity);
   AStarPlanner probe(conn);
   for (const auto& spec : maps) {
     OccupancyGrid grid = LoadMap(spec, maps_dir);
-    walk_maps_.push_back(std::make_unique<PlanningMap>(BuildPlanningMap(grid, config_.crowd.path_inflation_m)));
-    auto map = std::make_unique<PlanningMap>(BuildPlanningMap(std::move(grid), config_.maps.inflation_radius_m));
+    walk_maps_.push_back(
+        std::make_unique<PlanningMap>(BuildPlanningMap(grid, config_.crowd.path_inflation_m)));
+    auto map = std::make_unique<PlanningMap>(
+        BuildPlanningMap(std::move(grid), config_.maps.inflation_radius_m));
     // Fail here, with the map's name, rather than inside the parallel step.
     SampleEpisode(*map, config_.episode, config_.planner, config_.env.seed, 0, &probe);
-    auto obstacles = std::make_shared<ObstacleSet>(
-        config_.orca.wall_segments ? BuildObstacleSetFromGrid(map->grid, reach)
-                                   : BuildObstacleSet({}, reach));
+    auto obstacles = std::make_shared<ObstacleSet>(config_.orca.wall_segments
+                                                       ? BuildObstacleSetFromGrid(map->grid, reach)
+                                                       : BuildObstacleSet({}, reach));
     if (!config_.orca.wall_segments && config_.orca.revert_into_walls) {
       // Keep the blocked mask for the revert rule even when ORCA sees no segments.
       ObstacleSet with_grid = BuildObstacleSetFromGrid(map->grid, reach);
@@ -99,6 +102,7 @@ void BatchEnv::Init(const std::vector<std::string>& maps) {
   done_.assign(num_envs_, 0);
   ended_now_.assign(num_envs_, 0);
   final_records_.resize(num_envs_);
+  final_nearest_visible_.assign(num_envs_, 1e9f);
   if (config_.sensor.ped_memory_steps > 0)
     memory_.assign(size_t(num_envs_) * (capacity_ - 1), PedMemory{});
   for (int e = 0; e < num_envs_; ++e) crowd_.obstacle_set[e] = -1;
@@ -110,7 +114,8 @@ EpisodeKey BatchEnv::ScheduledKey(int env) const {
   key.index = (uint64_t(env) << 32) | slots_[env].episode;
   Rng rng(key.seed, key.index, kScheduleStream);
   const int scenes = int(maps_.size());
-  key.scene = config_.env.scene_schedule == "slot" ? env % scenes : int(rng.Below(uint64_t(scenes)));
+  key.scene =
+      config_.env.scene_schedule == "slot" ? env % scenes : int(rng.Below(uint64_t(scenes)));
   key.num_peds = rng.Int(config_.crowd.peds_min, config_.crowd.peds_max);
   const std::string& mode = config_.crowd.mode;
   key.cooperative = mode == "coop" || (mode == "mixed" && rng.Below(2) == 0);
@@ -140,12 +145,14 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   if (key.scene < 0 || key.scene >= int(maps_.size()))
     throw ConfigError("BatchEnv: scene index " + std::to_string(key.scene) + " out of range");
   if (key.num_peds < 0 || key.num_peds >= capacity_)
-    throw ConfigError("BatchEnv: " + std::to_string(key.num_peds) + " pedestrians exceed the capacity of " +
-                      std::to_string(capacity_ - 1) + " (raise crowd.peds_max)");
+    throw ConfigError("BatchEnv: " + std::to_string(key.num_peds) +
+                      " pedestrians exceed the capacity of " + std::to_string(capacity_ - 1) +
+                      " (raise crowd.peds_max)");
   Slot& s = slots_[env];
   const PlanningMap& map = *maps_[key.scene];
   AStarPlanner& planner = planners_[std::min(omp_get_thread_num(), threads_ - 1)];
-  const EpisodeSpec spec = SampleEpisode(map, config_.episode, config_.planner, key.seed, key.index, &planner);
+  const EpisodeSpec spec =
+      SampleEpisode(map, config_.episode, config_.planner, key.seed, key.index, &planner);
   ++s.episode;
   s.serial = (s.episode << 20) | uint64_t(env);
   s.key = key;
@@ -162,8 +169,8 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   robots_[env].y = spec.start_y;
   robots_[env].yaw = spec.start_yaw;
   crowd_.obstacle_set[env] = key.scene;
-  SpawnCrowd(map, *walk_maps_[key.scene], config_.crowd, config_.orca, env, key.num_peds, key.cooperative, spec.start_x,
-             spec.start_y, s.rng, planner, crowd_, paths_);
+  SpawnCrowd(map, *walk_maps_[key.scene], config_.crowd, config_.orca, env, key.num_peds,
+             key.cooperative, spec.start_x, spec.start_y, s.rng, planner, crowd_, paths_);
   s.record = EpisodeRecord{};
   s.record.cooperative = key.cooperative;
   s.record.num_peds = key.num_peds;
@@ -197,8 +204,9 @@ void BatchEnv::Observe(int env) {
   out.local_map = &local_maps_[env * cells];
   out.ped_map = &ped_maps_[env * cells];
   out.vector_obs = &vector_obs_[size_t(env) * vector_size_];
-  const SensorResult res = sensor_->Sense(map_of(env).grid, RobotPose{r.x, r.y, r.yaw}, peds, s.goal,
-                                          waypoints(env), num_waypoints(env), s.prev_action, out);
+  const SensorResult res =
+      sensor_->Sense(map_of(env).grid, RobotPose{r.x, r.y, r.yaw}, peds, s.goal, waypoints(env),
+                     num_waypoints(env), s.prev_action, out);
   s.visible_mask = res.visible_mask;
   s.nearest_visible_m = res.nearest_visible_dist_m;
   if (!memory_.empty()) Remember(env, RobotPose{r.x, r.y, r.yaw}, res.visible_mask);
@@ -262,7 +270,8 @@ bool BatchEnv::BrokenState(int env) const {
   if (!std::isfinite(r.x) || !std::isfinite(r.y) || !std::isfinite(r.yaw)) return true;
   for (int i = 0; i < capacity_; ++i) {
     const int k = crowd_.Slot(env, i);
-    if (crowd_.active[k] && !(std::isfinite(crowd_.px[k]) && std::isfinite(crowd_.py[k]))) return true;
+    if (crowd_.active[k] && !(std::isfinite(crowd_.px[k]) && std::isfinite(crowd_.py[k])))
+      return true;
   }
   return false;
 }
@@ -321,10 +330,11 @@ void BatchEnv::StepEnv(int env, int thread) {
   crowd_.vx[rslot] = float((robot.x - px0) / config_.robot.dt_s);
   crowd_.vy[rslot] = float((robot.y - py0) / config_.robot.dt_s);
   SetPreferredVelocities(config_.orca, env, crowd_, paths_);
-  OrcaComputeVelocities(config_.orca, obstacles_, crowd_, env, env + 1, workspace_->scratch(thread));
+  OrcaComputeVelocities(config_.orca, obstacles_, crowd_, env, env + 1,
+                        workspace_->scratch(thread));
   OrcaCommit(config_.orca, obstacles_, crowd_, env, env + 1);
-  UpdatePedestrians(*walk_maps_[s.scene], config_.crowd, config_.orca, env, s.rng, planners_[thread],
-                    crowd_, paths_);
+  UpdatePedestrians(*walk_maps_[s.scene], config_.crowd, config_.orca, env, s.rng,
+                    planners_[thread], crowd_, paths_);
 
   if (BrokenState(env)) {
     // A NaN state is our bug or a bad config: count it, flag it, and end the episode as a
@@ -369,7 +379,8 @@ void BatchEnv::StepEnv(int env, int thread) {
   Observe(env);
   in.nearest_visible_ped_m = s.nearest_visible_m;
   in.nearest_ped_m = min_ped;
-  const RewardTerms reward = ComputeReward(config_.reward, config_.robot, ep.collision_radius_m, in);
+  const RewardTerms reward =
+      ComputeReward(config_.reward, config_.robot, ep.collision_radius_m, in);
   rewards_[env] = float(reward.total);
 
   // The episode record.
@@ -400,12 +411,13 @@ void BatchEnv::StepEnv(int env, int thread) {
 void BatchEnv::EndEpisode(int env) {
   ended_now_[env] = 1;
   final_records_[env] = slots_[env].record;
+  final_nearest_visible_[env] = slots_[env].nearest_visible_m;
   // Keep the last observation for bootstrapping, then start the next episode.
   const size_t cells = size_t(sensor_->map_cells()) * sensor_->map_cells();
   std::memcpy(&final_local_maps_[env * cells], &local_maps_[env * cells], cells);
   std::memcpy(&final_ped_maps_[env * cells], &ped_maps_[env * cells], cells);
-  std::memcpy(&final_vector_obs_[size_t(env) * vector_size_], &vector_obs_[size_t(env) * vector_size_],
-              sizeof(float) * vector_size_);
+  std::memcpy(&final_vector_obs_[size_t(env) * vector_size_],
+              &vector_obs_[size_t(env) * vector_size_], sizeof(float) * vector_size_);
   if (auto_reset_) {
     ResetEnv(env, ScheduledKey(env));
   } else {

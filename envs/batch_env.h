@@ -34,12 +34,14 @@
 namespace socnav {
 
 struct EnvConfig {
-  std::string scenes = "proc";        // scene set: a YAML file or a name in configs/scenes/
+  std::string scenes = "proc";  // a scene set or one map (envs/scenes.h, ResolveScenes)
   std::string split = "train";
-  std::string scene_schedule = "random";  // random: uniform per episode; slot: slot i on scene i % S
+  std::string scene_schedule =
+      "random";  // random: uniform per episode; slot: slot i on scene i % S
   uint64_t seed = 0;
-  int threads = 0;                    // OpenMP threads for the step; 0 = all cores
-  template <class V> void Visit(V& v) {
+  int threads = 0;  // OpenMP threads for the step; 0 = all cores
+  template <class V>
+  void Visit(V& v) {
     v.Field("scenes", scenes);
     v.Field("split", split, OneOf{{"train", "val", "test"}});
     v.Field("scene_schedule", scene_schedule, OneOf{{"random", "slot"}});
@@ -55,7 +57,8 @@ struct WorldConfig : SocnavConfig {
   OrcaConfig orca;
   SensorConfig sensor;
   RewardConfig reward;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     SocnavConfig::Visit(v);
     v.Field("env", env);
     v.Field("crowd", crowd);
@@ -68,10 +71,10 @@ struct WorldConfig : SocnavConfig {
 // What an episode is made of. The training schedule derives it from (seed, slot, episode);
 // evaluation passes a fixed list so every planner faces identical episodes.
 struct EpisodeKey {
-  int scene = 0;            // index into BatchEnv::scene_names()
+  int scene = 0;  // index into BatchEnv::scene_names()
   int num_peds = 0;
   bool cooperative = true;
-  uint64_t seed = 0;        // with `index`, keys every random stream of the episode
+  uint64_t seed = 0;  // with `index`, keys every random stream of the episode
   uint64_t index = 0;
 };
 
@@ -79,10 +82,10 @@ struct EpisodeKey {
 struct EpisodeRecord {
   bool success = false;
   bool ped_collision = false;
-  bool timeout = false;         // the time limit (or a broken state, see below) ended it
-  bool broken = false;          // a NaN state ended it (counted as a timeout)
+  bool timeout = false;  // the time limit (or a broken state, see below) ended it
+  bool broken = false;   // a NaN state ended it (counted as a timeout)
   int steps = 0;
-  int psv_steps = 0;            // steps with a pedestrian within psv_radius_m
+  int psv_steps = 0;  // steps with a pedestrian within psv_radius_m
   int wall_contacts = 0;
   int random_actions = 0;       // steps the stuck rule replaced the action
   int clamped_actions = 0;      // actions with NaN or out-of-range entries
@@ -93,7 +96,7 @@ struct EpisodeRecord {
   int num_peds = 0;
   std::string scene;
   uint64_t seed = 0, index = 0;
-  int env = 0;                  // the slot it ran in
+  int env = 0;  // the slot it ran in
 };
 
 // Per-step info flags (BatchEnv::info()).
@@ -104,7 +107,7 @@ enum InfoFlag : uint8_t {
   kInfoSuccess = 8,
   kInfoPedCollision = 16,
   kInfoTimeout = 32,
-  kInfoBrokenReset = 64,   // a NaN state was found; the env was reset
+  kInfoBrokenReset = 64,  // a NaN state was found; the env was reset
 };
 
 class BatchEnv {
@@ -137,7 +140,7 @@ class BatchEnv {
   void Step();
 
   // Batch buffers (row-major, env first).
-  float* actions() { return actions_.data(); }                 // [N, 2]
+  float* actions() { return actions_.data(); }                      // [N, 2]
   const uint8_t* local_maps() const { return local_maps_.data(); }  // [N, cells, cells]
   const uint8_t* ped_maps() const { return ped_maps_.data(); }      // [N, cells, cells]
   const float* vector_obs() const { return vector_obs_.data(); }    // [N, vector_size()]
@@ -158,6 +161,10 @@ class BatchEnv {
   const RobotState& robot(int env) const { return robots_[env]; }
   // Centre distance from env's robot to its nearest active pedestrian, seen or not (1e9: none).
   double NearestPedestrianDistance(int env) const;
+  // Centre distance to the nearest pedestrian the robot's sensor sees in the current
+  // observation, and in the final observation of an env that ended in the last Step (1e9: none).
+  float nearest_visible_m(int env) const { return slots_[env].nearest_visible_m; }
+  float final_nearest_visible_m(int env) const { return final_nearest_visible_[env]; }
   // That pedestrian's index into crowd() (CrowdState::Slot(env, i)); -1 when there is none.
   int NearestPedestrian(int env) const;
   const PlanningMap& map_of(int env) const { return *maps_[slots_[env].scene]; }
@@ -187,10 +194,10 @@ class BatchEnv {
  private:
   struct Slot {
     int scene = 0;
-    uint64_t episode = 0;      // episodes started in this slot
-    uint64_t serial = 0;       // unique over the batch: slot-major counter
+    uint64_t episode = 0;  // episodes started in this slot
+    uint64_t serial = 0;   // unique over the batch: slot-major counter
     EpisodeKey key;
-    Rng rng;                   // the episode's stream (pedestrians, random actions)
+    Rng rng;  // the episode's stream (pedestrians, random actions)
     Waypoint goal{0, 0};
     int wp_next = 0, wp_count = 0;
     float prev_action[2] = {0, 0};
@@ -212,7 +219,8 @@ class BatchEnv {
   bool auto_reset_ = true;
   std::vector<std::string> scene_names_;
   std::vector<std::unique_ptr<PlanningMap>> maps_;
-  std::vector<std::unique_ptr<PlanningMap>> walk_maps_;  // pedestrians' planning maps (crowd.path_inflation_m)
+  std::vector<std::unique_ptr<PlanningMap>>
+      walk_maps_;  // pedestrians' planning maps (crowd.path_inflation_m)
   ObstacleSetTable obstacles_;
   std::unique_ptr<Sensor> sensor_;
   CrowdState crowd_;
@@ -221,7 +229,7 @@ class BatchEnv {
   std::vector<AStarPlanner> planners_;  // one per thread
   std::vector<RobotState> robots_;
   std::vector<Slot> slots_;
-  std::vector<Waypoint> waypoints_;     // [N, kMaxWaypoints]
+  std::vector<Waypoint> waypoints_;  // [N, kMaxWaypoints]
   // Where each pedestrian was last seen, [N, capacity_ - 1] (sensor.ped_memory_steps; else
   // empty); age ped_memory_steps + 1 is "forgotten" (or never seen).
   struct PedMemory {
@@ -230,7 +238,7 @@ class BatchEnv {
   };
   std::vector<PedMemory> memory_;
 
-  std::vector<float> actions_, vector_obs_, rewards_, final_vector_obs_;
+  std::vector<float> actions_, vector_obs_, rewards_, final_vector_obs_, final_nearest_visible_;
   std::vector<uint8_t> local_maps_, ped_maps_, final_local_maps_, final_ped_maps_;
   std::vector<uint8_t> terminated_, truncated_, info_, done_, ended_now_;
   std::vector<EpisodeRecord> finished_, final_records_;

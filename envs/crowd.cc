@@ -24,7 +24,8 @@ void AssignGoal(const PlanningMap& map, const CrowdConfig& crowd, int slot, Rng&
   const int32_t n = map.component_offsets[comp + 1] - begin;
   static thread_local GridPath path;
   const auto cell_point = [&](int32_t c) {
-    return Waypoint{map.grid.CellCenterX(c % map.grid.width()), map.grid.CellCenterY(c / map.grid.width())};
+    return Waypoint{map.grid.CellCenterX(c % map.grid.width()),
+                    map.grid.CellCenterY(c / map.grid.width())};
   };
   for (int attempt = 0; attempt < 8; ++attempt) {
     const int32_t goal = map.component_cells[begin + int32_t(rng.Below(uint64_t(n)))];
@@ -65,7 +66,8 @@ PedPaths::PedPaths(int num_envs, int capacity_)
 
 void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const CrowdConfig& crowd,
                 const OrcaConfig& orca, int env, int num_peds, bool cooperative, double robot_x,
-                double robot_y, Rng& rng, AStarPlanner& planner, CrowdState& state, PedPaths& paths) {
+                double robot_y, Rng& rng, AStarPlanner& planner, CrowdState& state,
+                PedPaths& paths) {
   state.ClearEnv(env);
   const int cap = state.capacity();
   // Slot 0: the robot.
@@ -94,12 +96,16 @@ void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const 
       x = spawn_map.grid.CellCenterX(cell % spawn_map.grid.width());
       y = spawn_map.grid.CellCenterY(cell / spawn_map.grid.width());
       if (attempt < 400 && comp >= 0 && robot_map.components.labels[cell] != comp) continue;
-      if (attempt < 500 && (x - robot_x) * (x - robot_x) + (y - robot_y) * (y - robot_y) < clear2) continue;
+      if (attempt < 500 && (x - robot_x) * (x - robot_x) + (y - robot_y) * (y - robot_y) < clear2)
+        continue;
       bool ok = true;
       for (int j = 1; j < i && attempt < 300; ++j) {
         const int s = state.Slot(env, j);
         const double dx = x - state.px[s], dy = y - state.py[s];
-        if (dx * dx + dy * dy < sep2) { ok = false; break; }
+        if (dx * dx + dy * dy < sep2) {
+          ok = false;
+          break;
+        }
       }
       if (ok) break;
     }
@@ -110,7 +116,8 @@ void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const 
   for (int i = num_peds + 1; i < cap; ++i) paths.wp_count[state.Slot(env, i)] = 0;
 }
 
-void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state, const PedPaths& paths) {
+void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state,
+                            const PedPaths& paths) {
   const float pref = float(orca.pref_speed);
   for (int i = 1; i < state.capacity(); ++i) {
     const int s = state.Slot(env, i);
@@ -129,8 +136,10 @@ void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state, 
 }
 
 void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, const OrcaConfig& orca,
-                       int env, Rng& rng, AStarPlanner& planner, CrowdState& state, PedPaths& paths) {
-  const float progress = float(crowd.stuck_steps * crowd.stuck_fraction * orca.pref_speed * orca.dt);
+                       int env, Rng& rng, AStarPlanner& planner, CrowdState& state,
+                       PedPaths& paths) {
+  const float progress =
+      float(crowd.stuck_steps * crowd.stuck_fraction * orca.pref_speed * orca.dt);
   const float goal_r2 = float(crowd.goal_radius_m * crowd.goal_radius_m);
   for (int i = 1; i < state.capacity(); ++i) {
     const int s = state.Slot(env, i);

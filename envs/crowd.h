@@ -23,18 +23,19 @@
 namespace socnav {
 
 struct CrowdConfig {
-  int peds_min = 1;                  // training: uniform per episode in [peds_min, peds_max]
+  int peds_min = 1;  // training: uniform per episode in [peds_min, peds_max]
   int peds_max = 5;
-  std::string mode = "coop";         // coop | uncoop | mixed (50 % per episode)
-  double goal_radius_m = 0.3;        // a path waypoint counts as reached within this distance
-  int stuck_steps = 20;              // steps without progress before a new goal
-  double stuck_fraction = 0.1;       // "no progress": under this * pref_speed on average over them
-  double waypoint_spacing_m = 1.0;   // sparse A* path
+  std::string mode = "coop";        // coop | uncoop | mixed (50 % per episode)
+  double goal_radius_m = 0.3;       // a path waypoint counts as reached within this distance
+  int stuck_steps = 20;             // steps without progress before a new goal
+  double stuck_fraction = 0.1;      // "no progress": under this * pref_speed on average over them
+  double waypoint_spacing_m = 1.0;  // sparse A* path
   double spawn_robot_clearance_m = 1.0;  // from the robot's start (2 * ORCA radius, as the code)
-  double spawn_separation_m = 1.0;   // between pedestrians at spawn (tried, then relaxed)
-  double robot_radius_m = 0.5;       // the robot as an ORCA agent (cooperative mode)
-  double path_inflation_m = 0.55;    // pedestrians' planning map: ORCA radius + 0.05 m
-  template <class V> void Visit(V& v) {
+  double spawn_separation_m = 1.0;       // between pedestrians at spawn (tried, then relaxed)
+  double robot_radius_m = 0.5;           // the robot as an ORCA agent (cooperative mode)
+  double path_inflation_m = 0.55;        // pedestrians' planning map: ORCA radius + 0.05 m
+  template <class V>
+  void Visit(V& v) {
     v.Field("peds_min", peds_min, Range{0, 62});
     v.Field("peds_max", peds_max, Range{0, 62});
     v.Field("mode", mode, OneOf{{"coop", "uncoop", "mixed"}});
@@ -51,12 +52,13 @@ struct CrowdConfig {
 
 // Per-pedestrian path state, flat arrays indexed like CrowdState (env * capacity + i).
 struct PedPaths {
-  static constexpr int kMaxWaypoints = 96;  // a sparse path longer than this is cut (re-planned on arrival)
+  static constexpr int kMaxWaypoints =
+      96;  // a sparse path longer than this is cut (re-planned on arrival)
   PedPaths(int num_envs, int capacity);
   int capacity;
   std::vector<float> wp_x, wp_y;  // [slot * kMaxWaypoints + k]
   std::vector<int16_t> wp_count, wp_next;
-  std::vector<int16_t> stuck;        // steps since the anchor was set (no 0.1 m of progress since)
+  std::vector<int16_t> stuck;  // steps since the anchor was set (no 0.1 m of progress since)
   std::vector<float> anchor_x, anchor_y;  // where the current no-progress window began
   // Resets (new goal) over the episode, for logs.
   std::vector<int32_t> goals_assigned;
@@ -65,17 +67,20 @@ struct PedPaths {
 // Places `num_peds` pedestrians on free cells of `ped_map` that lie in the robot's component of
 // `robot_map`, at least spawn_robot_clearance_m from the robot start, gives each a goal, and
 // sets up slot 0 as the robot (cooperative: active and externally driven; else inactive).
-void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const CrowdConfig& crowd, const OrcaConfig& orca, int env,
-                int num_peds, bool cooperative, double robot_x, double robot_y, Rng& rng,
-                AStarPlanner& planner, CrowdState& state, PedPaths& paths);
+void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const CrowdConfig& crowd,
+                const OrcaConfig& orca, int env, int num_peds, bool cooperative, double robot_x,
+                double robot_y, Rng& rng, AStarPlanner& planner, CrowdState& state,
+                PedPaths& paths);
 
 // Preferred velocities toward each pedestrian's next path waypoint.
-void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state, const PedPaths& paths);
+void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state,
+                            const PedPaths& paths);
 
 // After ORCA moved the pedestrians: advances path waypoints, counts steps without progress,
 // assigns new goals on arrival or when stuck. `ped_map` is the pedestrians' planning map (see
 // above).
 void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, const OrcaConfig& orca,
-                       int env, Rng& rng, AStarPlanner& planner, CrowdState& state, PedPaths& paths);
+                       int env, Rng& rng, AStarPlanner& planner, CrowdState& state,
+                       PedPaths& paths);
 
 }  // namespace socnav

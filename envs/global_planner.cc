@@ -49,20 +49,28 @@ GlobalPlannerKind ParseGlobalPlannerKind(const std::string& name) {
 
 const char* GlobalPlannerName(GlobalPlannerKind kind) {
   switch (kind) {
-    case GlobalPlannerKind::kNone: return "none";
-    case GlobalPlannerKind::kAStar: return "astar";
-    case GlobalPlannerKind::kPpp: return "ppp";
+    case GlobalPlannerKind::kNone:
+      return "none";
+    case GlobalPlannerKind::kAStar:
+      return "astar";
+    case GlobalPlannerKind::kPpp:
+      return "ppp";
   }
   return "?";
 }
 
 const char* PlanFallbackName(PlanFallback f) {
   switch (f) {
-    case PlanFallback::kNone: return "none";
-    case PlanFallback::kNoPath: return "no_path";
-    case PlanFallback::kStartBlocked: return "start_blocked";
-    case PlanFallback::kTooLong: return "too_long";
-    case PlanFallback::kNoPlanner: return "no_planner";
+    case PlanFallback::kNone:
+      return "none";
+    case PlanFallback::kNoPath:
+      return "no_path";
+    case PlanFallback::kStartBlocked:
+      return "start_blocked";
+    case PlanFallback::kTooLong:
+      return "too_long";
+    case PlanFallback::kNoPlanner:
+      return "no_planner";
   }
   return "?";
 }
@@ -276,8 +284,8 @@ void GlobalPlanner::Plan(const GlobalPlanRequest& req, GlobalPlanResult* out) {
   auto finish = [&](PlanFallback f) {
     out->fallback = f;
     RestoreCostmap();
-    out->ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                  .count();
+    out->ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   };
   if (kind_ == GlobalPlannerKind::kNone || !req.map) return finish(PlanFallback::kNoPlanner);
 

@@ -48,18 +48,19 @@ namespace socnav {
 
 // The proactive planner's Gaussian costs (all lengths in metres).
 struct PppConfig {
-  double sigma_along_m = 1.0;      // times w, along the pedestrian's heading
-  double sigma_lateral_m = 0.7;    // times w, across it
-  double shift_m = 0.2;            // Gaussian centre ahead of the pedestrian along its heading
-  double weight_near_m = 1.0;      // w = 1 up to this robot-pedestrian distance ...
-  double weight_far_m = 2.5;       // ... falling linearly to weight_far at this one and beyond
+  double sigma_along_m = 1.0;    // times w, along the pedestrian's heading
+  double sigma_lateral_m = 0.7;  // times w, across it
+  double shift_m = 0.2;          // Gaussian centre ahead of the pedestrian along its heading
+  double weight_near_m = 1.0;    // w = 1 up to this robot-pedestrian distance ...
+  double weight_far_m = 2.5;     // ... falling linearly to weight_far at this one and beyond
   double weight_far = 0.5;
   double standing_speed_mps = 0.05;  // slower: no heading, an isotropic Gaussian
   double standing_sigma_m = 0.7;     // its sigma, times w
-  double cost_scale = 14.0;        // cell cost 1 + cost_scale * max(0, g - cost_threshold)
+  double cost_scale = 14.0;          // cell cost 1 + cost_scale * max(0, g - cost_threshold)
   double cost_threshold = 0.5;
-  double window_sigmas = 3.0;      // a Gaussian is written inside this many sigmas (an ellipse)
-  template <class V> void Visit(V& v) {
+  double window_sigmas = 3.0;  // a Gaussian is written inside this many sigmas (an ellipse)
+  template <class V>
+  void Visit(V& v) {
     v.Field("sigma_along_m", sigma_along_m, Range{1e-3, 100.0});
     v.Field("sigma_lateral_m", sigma_lateral_m, Range{1e-3, 100.0});
     v.Field("shift_m", shift_m, Range{-10.0, 10.0});
@@ -76,13 +77,14 @@ struct PppConfig {
 
 // Everything the planners read besides the world config (`global.*` keys; see replanner.h).
 struct GlobalPlanParams {
-  double lethal_radius_m = 0.4;      // A* and PPP: a disc at each visible pedestrian
-  double trigger_distance_m = 0.5;   // replan when a visible pedestrian is this close ...
-  int trigger_waypoints = 5;         // ... to any of the next this-many waypoints
-  double length_slack = 0.03;        // the path must fit the remaining steps with this margin
+  double lethal_radius_m = 0.4;        // A* and PPP: a disc at each visible pedestrian
+  double trigger_distance_m = 0.5;     // replan when a visible pedestrian is this close ...
+  int trigger_waypoints = 5;           // ... to any of the next this-many waypoints
+  double length_slack = 0.03;          // the path must fit the remaining steps with this margin
   double start_escape_radius_m = 1.0;  // a blocked robot cell: nearest passable cell within this
   PppConfig ppp;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v.Field("lethal_radius_m", lethal_radius_m, Range{0.0, 10.0});
     v.Field("trigger_distance_m", trigger_distance_m, Range{0.0, 100.0});
     v.Field("trigger_waypoints", trigger_waypoints, Range{1, 1000});
@@ -109,9 +111,9 @@ struct GlobalPlanRequest {
   const PlanningMap* map = nullptr;
   double robot_x = 0, robot_y = 0, robot_yaw = 0;
   Waypoint goal{0, 0};
-  int remaining_steps = 0;   // steps left in the episode
-  uint64_t version = 0;      // opaque to the planner; copied into the result
-  int num_peds = 0;          // visible pedestrians, peds[0 .. num_peds)
+  int remaining_steps = 0;  // steps left in the episode
+  uint64_t version = 0;     // opaque to the planner; copied into the result
+  int num_peds = 0;         // visible pedestrians, peds[0 .. num_peds)
   std::array<PedSnapshot, kMaxPlanPeds> peds;
   // Appends a pedestrian; false (ignored) when full.
   bool AddPed(float x, float y, float vx, float vy) {
@@ -122,11 +124,11 @@ struct GlobalPlanRequest {
 };
 
 enum class PlanFallback : uint8_t {
-  kNone = 0,       // found: use the waypoints
-  kNoPath,         // no path to the goal (or the goal cell is blocked)
-  kStartBlocked,   // no passable cell within start_escape_radius_m of the robot
-  kTooLong,        // the path cannot be driven in the remaining steps
-  kNoPlanner,      // the "none" planner
+  kNone = 0,      // found: use the waypoints
+  kNoPath,        // no path to the goal (or the goal cell is blocked)
+  kStartBlocked,  // no passable cell within start_escape_radius_m of the robot
+  kTooLong,       // the path cannot be driven in the remaining steps
+  kNoPlanner,     // the "none" planner
 };
 const char* PlanFallbackName(PlanFallback f);
 
@@ -136,8 +138,8 @@ struct GlobalPlanResult {
   std::vector<Waypoint> waypoints;  // every waypoint_spacing_m, the true goal last
   double path_length_m = 0;
   int64_t expansions = 0;
-  double ms = 0;                    // wall time of Plan (costmap, search, waypoints)
-  uint64_t version = 0;             // the request's
+  double ms = 0;         // wall time of Plan (costmap, search, waypoints)
+  uint64_t version = 0;  // the request's
 };
 
 // w(d): 1 within weight_near_m of the robot, linear to weight_far at weight_far_m and beyond.
@@ -190,7 +192,7 @@ class GlobalPlanner {
   AStarPlanner astar_;
   std::vector<std::unique_ptr<MapBuffers>> buffers_;  // one per map seen, kept warm
   std::vector<float> g_;  // accumulated Gaussians (largest map seen), 0 outside the windows
-  MapBuffers* applied_ = nullptr;    // the buffers whose windows are written
+  MapBuffers* applied_ = nullptr;  // the buffers whose windows are written
   std::array<Window, kMaxPlanPeds> windows_;
   int num_windows_ = 0;
   GridPath path_;

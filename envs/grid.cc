@@ -5,8 +5,12 @@
 
 namespace socnav {
 
-OccupancyGrid::OccupancyGrid(int width, int height, double resolution_m, MapOrigin origin, Cell fill)
-    : width_(width), height_(height), resolution_m_(resolution_m), origin_(origin),
+OccupancyGrid::OccupancyGrid(int width, int height, double resolution_m, MapOrigin origin,
+                             Cell fill)
+    : width_(width),
+      height_(height),
+      resolution_m_(resolution_m),
+      origin_(origin),
       cells_(size_t(width) * height, fill) {}
 
 bool OccupancyGrid::WorldToCell(double x, double y, int* cx, int* cy) const {

@@ -10,7 +10,8 @@ namespace socnav {
 
 // Exact Euclidean distance (in cells) from each cell centre to the nearest cell centre for which
 // `is_source` is true (Felzenszwalb-Huttenlocher, separable, O(cells)). Infinity when no source.
-std::vector<float> DistanceTransformCells(int width, int height, const std::vector<uint8_t>& is_source);
+std::vector<float> DistanceTransformCells(int width, int height,
+                                          const std::vector<uint8_t>& is_source);
 
 // The same, squared and in double: exact integers, for threshold tests without a sqrt.
 std::vector<double> SquaredDistanceTransformCells(int width, int height,
@@ -33,13 +34,14 @@ struct Components {
   std::vector<int32_t> labels;
   std::vector<int32_t> sizes;  // cells per component
   int count() const { return int(sizes.size()); }
-  int largest() const;         // id of the largest component, -1 when none
+  int largest() const;  // id of the largest component, -1 when none
   int largest_size() const;
 };
 Components ConnectedComponents(int width, int height, const std::vector<uint8_t>& mask,
                                bool eight_connected = false);
 
 // Cells reachable from (cx, cy) over mask != 0 (4-connected): a 0/1 mask.
-std::vector<uint8_t> Reachable(int width, int height, const std::vector<uint8_t>& mask, int cx, int cy);
+std::vector<uint8_t> Reachable(int width, int height, const std::vector<uint8_t>& mask, int cx,
+                               int cy);
 
 }  // namespace socnav

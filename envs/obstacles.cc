@@ -46,8 +46,8 @@ void SimplifyLoop(const std::vector<Point2d>& pts, double tol_free, double tol_s
       const double vx = pts[k].x - pa.x, vy = pts[k].y - pa.y;
       // Signed distance, positive when the vertex is left of the chord (on the solid side).
       const double side = len > 0 ? (ex * vy - ey * vx) / len : std::hypot(vx, vy);
-      const double ratio = side >= 0 ? side / std::max(tol_free, 1e-12)
-                                     : -side / std::max(tol_solid, 1e-12);
+      const double ratio =
+          side >= 0 ? side / std::max(tol_free, 1e-12) : -side / std::max(tol_solid, 1e-12);
       if (ratio > worst_ratio) worst_ratio = ratio, worst = k;
     }
     if (worst < 0) continue;
@@ -109,7 +109,9 @@ std::vector<Polygon2f> TraceGridOutlines(const OccupancyGrid& grid, const TraceO
           x += kDx[d];
           y += kDy[d];
           const uint8_t m = all[vid(x, y)];
-          const int nd = (m & (1 << ((d + 1) & 3))) ? (d + 1) & 3 : (m & (1 << d)) ? d : (d + 3) & 3;
+          const int nd = (m & (1 << ((d + 1) & 3))) ? (d + 1) & 3
+                         : (m & (1 << d))           ? d
+                                                    : (d + 3) & 3;
           if (x == x0 && y == y0 && nd == d0) {
             incoming_at_start = d;
             break;
@@ -117,7 +119,8 @@ std::vector<Polygon2f> TraceGridOutlines(const OccupancyGrid& grid, const TraceO
           if (nd != d) corners.push_back({ox + x * res, oy + y * res});
           d = nd;
         }
-        if (incoming_at_start != d0) corners.insert(corners.begin(), {ox + x0 * res, oy + y0 * res});
+        if (incoming_at_start != d0)
+          corners.insert(corners.begin(), {ox + x0 * res, oy + y0 * res});
         // One-sided simplification; a loop that would fall below 3 vertices stays as traced.
         SimplifyLoop(corners, options.max_into_free_m, options.max_into_solid_m, &keep);
         Polygon2f poly;
@@ -134,7 +137,8 @@ std::vector<Polygon2f> TraceGridOutlines(const OccupancyGrid& grid, const TraceO
   return polygons;
 }
 
-ObstacleSet BuildObstacleSet(const std::vector<Polygon2f>& polygons, float reach_m, float bucket_m) {
+ObstacleSet BuildObstacleSet(const std::vector<Polygon2f>& polygons, float reach_m,
+                             float bucket_m) {
   ObstacleSet set;
   set.reach_m = reach_m;
   set.bucket_m = bucket_m;
@@ -184,8 +188,10 @@ ObstacleSet BuildObstacleSet(const std::vector<Polygon2f>& polygons, float reach
     const ObstacleVertex& b = set.vertices[a.next];
     const int bx0 = std::max(0, int(std::floor((std::min(a.x, b.x) - slack - set.x0) / bucket_m)));
     const int by0 = std::max(0, int(std::floor((std::min(a.y, b.y) - slack - set.y0) / bucket_m)));
-    const int bx1 = std::min(set.buckets_x - 1, int(std::floor((std::max(a.x, b.x) + slack - set.x0) / bucket_m)));
-    const int by1 = std::min(set.buckets_y - 1, int(std::floor((std::max(a.y, b.y) + slack - set.y0) / bucket_m)));
+    const int bx1 = std::min(set.buckets_x - 1,
+                             int(std::floor((std::max(a.x, b.x) + slack - set.x0) / bucket_m)));
+    const int by1 = std::min(set.buckets_y - 1,
+                             int(std::floor((std::max(a.y, b.y) + slack - set.y0) / bucket_m)));
     for (int by = by0; by <= by1; ++by) {
       for (int bx = bx0; bx <= bx1; ++bx) {
         const float cx = set.x0 + (bx + 0.5f) * bucket_m, cy = set.y0 + (by + 0.5f) * bucket_m;

@@ -43,12 +43,14 @@ struct TraceOptions {
 // two solid cells touch diagonally the loops stay separate), collinear runs merged, then
 // simplified by a one-sided Douglas-Peucker (see TraceOptions). Oriented as RVO2 expects: solid
 // on the left. Each loop has at least 3 vertices.
-std::vector<Polygon2f> TraceGridOutlines(const OccupancyGrid& grid, const TraceOptions& options = {});
+std::vector<Polygon2f> TraceGridOutlines(const OccupancyGrid& grid,
+                                         const TraceOptions& options = {});
 
 // The read-only obstacle data of one map.
 struct ObstacleSet {
   std::vector<ObstacleVertex> vertices;
-  std::vector<int32_t> polygon_begin;  // polygon k is vertices [polygon_begin[k], polygon_begin[k+1])
+  std::vector<int32_t>
+      polygon_begin;  // polygon k is vertices [polygon_begin[k], polygon_begin[k+1])
 
   // Bucket index: bucket (bx, by) covers [x0 + bx*bucket_m, +bucket_m) x [y0 + by*bucket_m, ...)
   // and lists (ascending) every segment that comes within reach_m of some point of it, so a

@@ -143,8 +143,9 @@ void LinearProgram3(const OrcaLine* lines, int num_lines, int num_obst, int begi
 }
 
 // The obstacle half-planes of one agent (RVO2's computeNewVelocity, first part).
-int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_neighbours, V2 position,
-                  V2 velocity, float radius, float inv_time_horizon_obst, OrcaLine* lines) {
+int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_neighbours,
+                  V2 position, V2 velocity, float radius, float inv_time_horizon_obst,
+                  OrcaLine* lines) {
   int num_lines = 0;
   const ObstacleVertex* verts = set.vertices.data();
   auto pos_of = [&](int k) { return V2{verts[k].x, verts[k].y}; };
@@ -159,9 +160,11 @@ int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_nei
     for (int j = 0; j < num_lines; ++j) {
       const V2 lp = Point(lines[j]), ld = Dir(lines[j]);
       if (Det(inv_time_horizon_obst * relative_position1 - lp, ld) -
-                  inv_time_horizon_obst * radius >= -kEpsilon &&
+                  inv_time_horizon_obst * radius >=
+              -kEpsilon &&
           Det(inv_time_horizon_obst * relative_position2 - lp, ld) -
-                  inv_time_horizon_obst * radius >= -kEpsilon) {
+                  inv_time_horizon_obst * radius >=
+              -kEpsilon) {
         already_covered = true;
         break;
       }
@@ -178,15 +181,15 @@ int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_nei
     if (s < 0.0f && dist_sq1 <= radius_sq) {
       // Collision with the left vertex; ignored when it is non-convex.
       if (verts[obstacle1].convex)
-        lines[num_lines++] = MakeLine({0.0f, 0.0f},
-                                      Normalize(V2{-relative_position1.y, relative_position1.x}));
+        lines[num_lines++] =
+            MakeLine({0.0f, 0.0f}, Normalize(V2{-relative_position1.y, relative_position1.x}));
       continue;
     }
     if (s > 1.0f && dist_sq2 <= radius_sq) {
       // Collision with the right vertex; ignored when non-convex or left to the next segment.
       if (verts[obstacle2].convex && Det(relative_position2, dir_of(obstacle2)) >= 0.0f)
-        lines[num_lines++] = MakeLine({0.0f, 0.0f},
-                                      Normalize(V2{-relative_position2.y, relative_position2.x}));
+        lines[num_lines++] =
+            MakeLine({0.0f, 0.0f}, Normalize(V2{-relative_position2.y, relative_position2.x}));
       continue;
     }
     if (s >= 0.0f && s <= 1.0f && dist_sq_line <= radius_sq) {
@@ -204,36 +207,41 @@ int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_nei
       obstacle2 = obstacle1;
       const float leg1 = std::sqrt(dist_sq1 - radius_sq);
       left_leg = V2{relative_position1.x * leg1 - relative_position1.y * radius,
-                    relative_position1.x * radius + relative_position1.y * leg1} / dist_sq1;
+                    relative_position1.x * radius + relative_position1.y * leg1} /
+                 dist_sq1;
       right_leg = V2{relative_position1.x * leg1 + relative_position1.y * radius,
-                     -relative_position1.x * radius + relative_position1.y * leg1} / dist_sq1;
+                     -relative_position1.x * radius + relative_position1.y * leg1} /
+                  dist_sq1;
     } else if (s > 1.0f && dist_sq_line <= radius_sq) {
       // The right vertex defines the velocity obstacle.
       if (!verts[obstacle2].convex) continue;
       obstacle1 = obstacle2;
       const float leg2 = std::sqrt(dist_sq2 - radius_sq);
       left_leg = V2{relative_position2.x * leg2 - relative_position2.y * radius,
-                    relative_position2.x * radius + relative_position2.y * leg2} / dist_sq2;
+                    relative_position2.x * radius + relative_position2.y * leg2} /
+                 dist_sq2;
       right_leg = V2{relative_position2.x * leg2 + relative_position2.y * radius,
-                     -relative_position2.x * radius + relative_position2.y * leg2} / dist_sq2;
+                     -relative_position2.x * radius + relative_position2.y * leg2} /
+                  dist_sq2;
     } else {
       // The usual case.
       if (verts[obstacle1].convex) {
         const float leg1 = std::sqrt(dist_sq1 - radius_sq);
         left_leg = V2{relative_position1.x * leg1 - relative_position1.y * radius,
-                      relative_position1.x * radius + relative_position1.y * leg1} / dist_sq1;
+                      relative_position1.x * radius + relative_position1.y * leg1} /
+                   dist_sq1;
       } else {
         left_leg = -dir_of(obstacle1);
       }
       if (verts[obstacle2].convex) {
         const float leg2 = std::sqrt(dist_sq2 - radius_sq);
         right_leg = V2{relative_position2.x * leg2 + relative_position2.y * radius,
-                       -relative_position2.x * radius + relative_position2.y * leg2} / dist_sq2;
+                       -relative_position2.x * radius + relative_position2.y * leg2} /
+                    dist_sq2;
       } else {
         right_leg = dir_of(obstacle1);
       }
     }
-
     // A leg may not point into the neighbouring edge at a convex vertex: take that edge's
     // cut-off line instead ("foreign" leg; a velocity projected on it adds no constraint).
     const int left_neighbor = verts[obstacle1].prev;
@@ -246,7 +254,6 @@ int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_nei
       right_leg = dir_of(obstacle2);
       right_foreign = true;
     }
-
     // Cut-off centres, and where the current velocity projects.
     const V2 left_cutoff = inv_time_horizon_obst * (pos_of(obstacle1) - position);
     const V2 right_cutoff = inv_time_horizon_obst * (pos_of(obstacle2) - position);
@@ -258,20 +265,21 @@ int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_nei
     if ((t < 0.0f && t_left < 0.0f) || (same && t_left < 0.0f && t_right < 0.0f)) {
       // On the left cut-off circle.
       const V2 w = Normalize(velocity - left_cutoff);
-      lines[num_lines++] = MakeLine(left_cutoff + radius * inv_time_horizon_obst * w, V2{w.y, -w.x});
+      lines[num_lines++] =
+          MakeLine(left_cutoff + radius * inv_time_horizon_obst * w, V2{w.y, -w.x});
       continue;
     }
     if (t > 1.0f && t_right < 0.0f) {
       // On the right cut-off circle.
       const V2 w = Normalize(velocity - right_cutoff);
-      lines[num_lines++] = MakeLine(right_cutoff + radius * inv_time_horizon_obst * w, V2{w.y, -w.x});
+      lines[num_lines++] =
+          MakeLine(right_cutoff + radius * inv_time_horizon_obst * w, V2{w.y, -w.x});
       continue;
     }
     // Otherwise on the left leg, the right leg or the cut-off line, whichever is closest.
     constexpr float kInf = std::numeric_limits<float>::infinity();
-    const float dist_sq_cutoff = (t < 0.0f || t > 1.0f || same)
-                                     ? kInf
-                                     : AbsSq(velocity - (left_cutoff + t * cutoff_vec));
+    const float dist_sq_cutoff =
+        (t < 0.0f || t > 1.0f || same) ? kInf : AbsSq(velocity - (left_cutoff + t * cutoff_vec));
     const float dist_sq_left =
         t_left < 0.0f ? kInf : AbsSq(velocity - (left_cutoff + t_left * left_leg));
     const float dist_sq_right =
@@ -329,15 +337,20 @@ void CrowdState::SetAgent(const OrcaConfig& config, int env, int i, float x, flo
 }
 
 OrcaScratch::OrcaScratch(int capacity, int max_segments_in)
-    : agent_dist_sq(capacity), agent_ids(capacity), obst_dist_sq(max_segments_in),
-      obst_ids(max_segments_in), lines(max_segments_in + capacity),
-      proj_lines(max_segments_in + capacity), max_segments(max_segments_in) {}
+    : agent_dist_sq(capacity),
+      agent_ids(capacity),
+      obst_dist_sq(max_segments_in),
+      obst_ids(max_segments_in),
+      lines(max_segments_in + capacity),
+      proj_lines(max_segments_in + capacity),
+      max_segments(max_segments_in) {}
 
 OrcaWorkspace::OrcaWorkspace(const ObstacleSetTable& table, const CrowdState& state,
                              int num_threads) {
   if (num_threads <= 0) num_threads = omp_get_max_threads();
   scratch_.reserve(num_threads);
-  for (int t = 0; t < num_threads; ++t) scratch_.emplace_back(state.capacity(), table.MaxSegments());
+  for (int t = 0; t < num_threads; ++t)
+    scratch_.emplace_back(state.capacity(), table.MaxSegments());
 }
 
 void OrcaComputeVelocities(const OrcaConfig& config, const ObstacleSetTable& table,
@@ -364,7 +377,8 @@ void OrcaComputeVelocities(const OrcaConfig& config, const ObstacleSetTable& tab
   for (int env = env_begin; env < env_end; ++env) {
     const int base = env * cap;
     const ObstacleSet* set = config.wall_segments ? table.Get(state.obstacle_set[env]) : nullptr;
-    if (set && set->num_segments() > scratch.max_segments) set = nullptr;  // scratch too small: a bug
+    if (set && set->num_segments() > scratch.max_segments)
+      set = nullptr;  // scratch too small: a bug
     int env_agent_pairs = 0, env_obstacle_pairs = 0;
     for (int i = 0; i < cap; ++i) {
       const int s = base + i;
@@ -425,10 +439,10 @@ void OrcaComputeVelocities(const OrcaConfig& config, const ObstacleSetTable& tab
       }
 
       // Obstacle half-planes first (they stay hard in LP3), then agent half-planes.
-      const int num_obst_lines =
-          num_obst ? ObstacleLines(*set, obst_id, num_obst, position, velocity, radius,
-                                   inv_time_horizon_obst, lines)
-                   : 0;
+      const int num_obst_lines = num_obst
+                                     ? ObstacleLines(*set, obst_id, num_obst, position, velocity,
+                                                     radius, inv_time_horizon_obst, lines)
+                                     : 0;
       int num_lines = num_obst_lines;
       for (int n = 0; n < num_agents; ++n) {
         const int o = agent_id[n];
@@ -494,7 +508,8 @@ void OrcaCommit(const OrcaConfig& config, const ObstacleSetTable& table, CrowdSt
   const int cap = state.capacity();
   const float dt = float(config.dt);
   for (int env = env_begin; env < env_end; ++env) {
-    const ObstacleSet* set = config.revert_into_walls ? table.Get(state.obstacle_set[env]) : nullptr;
+    const ObstacleSet* set =
+        config.revert_into_walls ? table.Get(state.obstacle_set[env]) : nullptr;
     for (int s = env * cap; s < (env + 1) * cap; ++s) {
       if (!state.active[s] || state.external[s]) continue;
       state.vx[s] = state.new_vx[s];

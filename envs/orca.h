@@ -51,7 +51,8 @@ struct OrcaConfig {
   double dt = 0.1;
   bool revert_into_walls = false;  // the paper's variant: a move into an occupied cell is undone
   bool wall_segments = true;       // walls reach ORCA as segments (false: ORCA sees none)
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v.Field("neighbor_dist", neighbor_dist, Range{0.0, 100.0});
     v.Field("max_neighbors", max_neighbors, Range{0, 1000});
     v.Field("time_horizon", time_horizon, Range{1e-3, 100.0});

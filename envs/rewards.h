@@ -13,18 +13,18 @@ struct RewardConfig {
   // "rrl": every term below; "rl_baseline": the paper's RL baseline, the same reward without
   // the orientation and pedestrian-avoidance terms (their weights are ignored).
   std::string preset = "rrl";
-  double goal = 20.0;                 // terminal
-  double ped_collision = -20.0;       // terminal
-  double wall_contact = -10.0;        // replaces the dense terms of that step
+  double goal = 20.0;            // terminal
+  double ped_collision = -20.0;  // terminal
+  double wall_contact = -10.0;   // replaces the dense terms of that step
   double waypoint_reached = 0.8;
-  double waypoint_radius_m = 0.1;     // a waypoint counts as reached within this distance
-  int waypoint_lookahead = 3;         // ... if it is one of the next this many
-  double waypoint_distance = 0.3;     // * (d_prev - d_now) / (v_max dt)
+  double waypoint_radius_m = 0.1;  // a waypoint counts as reached within this distance
+  int waypoint_lookahead = 3;      // ... if it is one of the next this many
+  double waypoint_distance = 0.3;  // * (d_prev - d_now) / (v_max dt)
   // "difference": 0.3 (|a_prev| - |a_now|) / (w_max dt) (the paper's difference);
   // "absolute": -0.3 |a_now| / pi (the paper code's penalty).
   std::string orientation_mode = "difference";
   double orientation = 0.3;
-  double ped_avoidance = 1.0;         // * -(r - d) / (r - ped_collision_radius) when d <= r
+  double ped_avoidance = 1.0;  // * -(r - d) / (r - ped_collision_radius) when d <= r
   double ped_avoidance_radius_m = 1.0;
   // Whose distance the avoidance term measures: "visible", the nearest pedestrian the robot
   // sees (the paper's code and the protocol), or "all", the nearest one whether seen or not
@@ -32,7 +32,8 @@ struct RewardConfig {
   // the penalty by turning a pedestrian out of its 90-degree field of view.
   std::string ped_avoidance_from = "visible";
   double timestep = -0.001;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v.Field("preset", preset, OneOf{{"rrl", "rl_baseline"}});
     v.Field("goal", goal);
     v.Field("ped_collision", ped_collision);

@@ -28,34 +28,44 @@ SceneSet LoadSceneSet(const std::filesystem::path& path) {
     const std::string k = kv.first.as<std::string>();
     if (k != "name" && k != "splits") {
       const std::string near = NearestKey(k, {"name", "splits"});
-      throw InputError(p, "unknown key '" + k + "'" + (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+      throw InputError(
+          p, "unknown key '" + k + "'" + (near.empty() ? "" : " (did you mean '" + near + "'?)"));
     }
   }
   if (!root["name"] || !root["name"].IsScalar()) throw InputError(p, "missing field 'name'");
-  if (!root["splits"] || !root["splits"].IsMap()) throw InputError(p, "missing field 'splits' (a map of split -> list of maps)");
+  if (!root["splits"] || !root["splits"].IsMap())
+    throw InputError(p, "missing field 'splits' (a map of split -> list of maps)");
   SceneSet set;
   set.name = root["name"].as<std::string>();
   for (const auto& kv : root["splits"]) {
     const std::string split = kv.first.as<std::string>();
     std::vector<std::string>* out = nullptr;
-    if (split == "train") out = &set.train;
-    else if (split == "val") out = &set.val;
-    else if (split == "test") out = &set.test;
-    else throw InputError(p, "split '" + split + "' is not one of: train, val, test");
-    if (!kv.second.IsSequence()) throw InputError(p, "split '" + split + "' must be a list of maps");
+    if (split == "train")
+      out = &set.train;
+    else if (split == "val")
+      out = &set.val;
+    else if (split == "test")
+      out = &set.test;
+    else
+      throw InputError(p, "split '" + split + "' is not one of: train, val, test");
+    if (!kv.second.IsSequence())
+      throw InputError(p, "split '" + split + "' must be a list of maps");
     for (const auto& m : kv.second) {
-      if (!m.IsScalar() || m.Scalar().empty()) throw InputError(p, "split '" + split + "' has an entry that is not a map name");
+      if (!m.IsScalar() || m.Scalar().empty())
+        throw InputError(p, "split '" + split + "' has an entry that is not a map name");
       out->push_back(m.as<std::string>());
     }
   }
-  if (set.train.empty() && set.val.empty() && set.test.empty()) throw InputError(p, "no scenes in any split");
+  if (set.train.empty() && set.val.empty() && set.test.empty())
+    throw InputError(p, "no scenes in any split");
   return set;
 }
 
 std::filesystem::path ResolveSceneSetPath(const std::string& spec) {
   const std::filesystem::path as_path(spec);
   if (std::filesystem::exists(as_path)) return as_path;
-  const auto builtin = std::filesystem::path(SOCNAV_SOURCE_DIR) / "configs" / "scenes" / (spec + ".yaml");
+  const auto builtin =
+      std::filesystem::path(SOCNAV_SOURCE_DIR) / "configs" / "scenes" / (spec + ".yaml");
   if (spec.find('/') == std::string::npos && std::filesystem::exists(builtin)) return builtin;
   throw InputError(spec, "no such scene-set file (nor configs/scenes/" + spec + ".yaml)");
 }
@@ -71,6 +81,40 @@ std::string ResolveAutoSceneSet(const std::string& split, const std::filesystem:
                            : "auto: no iGibson map " + missing + ".png in " + maps_dir.string() +
                                  "; using generated floor plans";
   return missing.empty() ? "igibson" : "proc";
+}
+
+namespace {
+
+// A scene set is a built-in name or a YAML file with `splits`; a ROS map YAML has `image`.
+bool IsSceneSet(const std::string& spec) {
+  const std::filesystem::path builtin =
+      std::filesystem::path(SOCNAV_SOURCE_DIR) / "configs" / "scenes" / (spec + ".yaml");
+  if (spec.find('/') == std::string::npos && std::filesystem::exists(builtin)) return true;
+  const std::string ext = std::filesystem::path(spec).extension().string();
+  if (ext != ".yaml" && ext != ".yml") return false;
+  try {
+    const YAML::Node root = YAML::Load(ReadFile(spec));
+    return root.IsMap() && root["splits"].IsDefined();
+  } catch (const YAML::Exception&) {
+    return false;  // LoadMap gives the message
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> ResolveScenes(const std::string& spec, const std::string& split,
+                                       const std::filesystem::path& maps_dir, std::string* note) {
+  std::string set = spec, why;
+  if (spec == "auto") set = ResolveAutoSceneSet(split, maps_dir, &why);
+  if (!IsSceneSet(set)) {
+    if (note) *note = "one map: " + spec;
+    return {spec};
+  }
+  std::vector<std::string> maps = LoadSceneSet(ResolveSceneSetPath(set)).Split(split);
+  if (note)
+    *note = set + "/" + split + " (" + std::to_string(maps.size()) + ")" +
+            (why.empty() ? "" : " (" + why + ")");
+  return maps;
 }
 
 }  // namespace socnav

@@ -29,4 +29,12 @@ std::filesystem::path ResolveSceneSetPath(const std::string& spec);
 std::string ResolveAutoSceneSet(const std::string& split, const std::filesystem::path& maps_dir,
                                 std::string* why = nullptr);
 
+// The one scene argument of every command (`env.scenes`, `--scenes SPEC`): a scene set -- a
+// name in configs/scenes/, "auto", or a scene-set YAML (name + splits) -- gives its `split`;
+// anything else is one map as LoadMap reads it (an iGibson name or PNG, a ROS map_server YAML,
+// proc:<seed>[:<size_m>]), used for every split. Returns the map specs; `note` says which.
+std::vector<std::string> ResolveScenes(const std::string& spec, const std::string& split,
+                                       const std::filesystem::path& maps_dir,
+                                       std::string* note = nullptr);
+
 }  // namespace socnav

@@ -27,8 +27,8 @@ void WritePedSlot(double ex, double ey, double dist, double vx, double vy, doubl
                   double scale, float flag, float* f) {
   f[0] = NormDist(dist, scale);
   f[1] = float(std::atan2(ey, ex) / kPi);
-  f[2] = vx * vx + vy * vy > 1e-8 ? float(std::atan2(-s * vx + c * vy, c * vx + s * vy) / kPi)
-                                  : 0.0f;
+  f[2] =
+      vx * vx + vy * vy > 1e-8 ? float(std::atan2(-s * vx + c * vy, c * vx + s * vy) / kPi) : 0.0f;
   f[3] = flag;
 }
 
@@ -336,14 +336,14 @@ SensorResult Sensor::Sense(const OccupancyGrid& grid, const RobotPose& pose, con
     }
     const Candidate& p = *near.item[j];
     const bool moving = peds.vx && peds.vy;
-    WritePedSlot(p.ex, p.ey, p.dist, moving ? peds.vx[p.id] : 0.0, moving ? peds.vy[p.id] : 0.0,
-                 c, s, config_.ped_dist_scale_m, 1.0f, f);
+    WritePedSlot(p.ex, p.ey, p.dist, moving ? peds.vx[p.id] : 0.0, moving ? peds.vy[p.id] : 0.0, c,
+                 s, config_.ped_dist_scale_m, 1.0f, f);
   }
   return result;
 }
 
-void Sensor::EncodeWaypoints(const RobotPose& pose, const Waypoint& goal,
-                             const Waypoint* waypoints, int num_waypoints, float* v) const {
+void Sensor::EncodeWaypoints(const RobotPose& pose, const Waypoint& goal, const Waypoint* waypoints,
+                             int num_waypoints, float* v) const {
   const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
   // Distance and bearing (ego, /pi) of a world point.
   auto polar = [&](double wx, double wy, double scale, float* dst) {

@@ -134,10 +134,12 @@ struct SensorConfig {
   }
   // The first float of the memory slots: after the protocol's 26, or on its pedestrian slots.
   int MemoryOffset() const { return ped_memory_in_slots ? kObsPedOffset : kVectorObsSize; }
-  // Floats per vector observation: the protocol's 26, and the memory slots where they end past them.
+  // Floats per vector observation: the protocol's 26, and the memory slots where they end past
+  // them.
   int VectorSize() const {
-    return ped_memory_steps > 0 ? std::max(kVectorObsSize, MemoryOffset() + kObsPeds * kObsPedFields)
-                                : kVectorObsSize;
+    return ped_memory_steps > 0
+               ? std::max(kVectorObsSize, MemoryOffset() + kObsPeds * kObsPedFields)
+               : kVectorObsSize;
   }
   // The smallest ray count whose neighbouring rays are at most one ego cell apart at range:
   // ceil(fov_rad * range / res) + 1 (80 for the defaults). A Sensor caps it at kMaxRays.
@@ -202,8 +204,8 @@ class Sensor {
 
   // One pedestrian slot of the vector observation (kObsPedFields floats at f) for a pedestrian
   // at world (x, y) moving at (vx, vy), seen from `pose`, with `flag` (Sense writes +1).
-  void EncodePedestrian(const RobotPose& pose, double x, double y, double vx, double vy,
-                        float flag, float* f) const;
+  void EncodePedestrian(const RobotPose& pose, double x, double y, double vx, double vy, float flag,
+                        float* f) const;
 
   const SensorConfig& config() const { return config_; }
   int num_rays() const { return num_rays_; }

@@ -7,6 +7,12 @@ add_library(socnav_learner
   sac.cc
   bench.cc
   train.cc
+  train_metrics.cc
+  collector.cc
+  paced_learner.cc
+  run_folder.cc
+  validation.cc
+  sac_planner.cc
   tb_writer.cc
 )
 target_link_libraries(socnav_learner PUBLIC socnav_engine PRIVATE ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})

@@ -8,9 +8,9 @@ namespace socnav {
 
 struct LearnerBenchResult {
   double updates_per_s = 0;
-  double update_ms = 0;    // mean per update: sampling + preparation + SAC step
-  double sample_ms = 0;    // of which replay sampling (unpacking the maps)
-  double act_ms = 0;       // one batched stochastic Act for act_batch observations
+  double update_ms = 0;  // mean per update: sampling + preparation + SAC step
+  double sample_ms = 0;  // of which replay sampling (unpacking the maps)
+  double act_ms = 0;     // one batched stochastic Act for act_batch observations
   int act_batch = 0;
   int updates = 0;
   int64_t parameters = 0;

@@ -33,11 +33,12 @@ std::string ObservationMismatch(const ObsSpec& checkpoint, const ObsSpec& here);
 
 // Parameters of the `rays` encoder: rays cast from the robot through the ego maps.
 struct RaysConfig {
-  int count = 45;           // rays, equally spaced over fov_deg (both ends included)
-  double fov_deg = 90.0;    // the sensor's field of view; nothing is known outside it
-  double range_m = 5.0;     // ranges are normalised by this and saturate at it
-  double cell_m = 0.1;      // ego map resolution
-  template <class V> void Visit(V& v) {
+  int count = 45;         // rays, equally spaced over fov_deg (both ends included)
+  double fov_deg = 90.0;  // the sensor's field of view; nothing is known outside it
+  double range_m = 5.0;   // ranges are normalised by this and saturate at it
+  double cell_m = 0.1;    // ego map resolution
+  template <class V>
+  void Visit(V& v) {
     v.Field("count", count, Range{1, 1024});
     v.Field("fov_deg", fov_deg, Range{1.0, 360.0});
     v.Field("range_m", range_m, Range{0.1, 100.0});
@@ -50,19 +51,19 @@ struct SacConfig {
   // both maps), "paper" (the paper's per-map CNN, for parity; too slow to train on a CPU),
   // "vector" (the vector observation only; for tests and ablations).
   std::string encoder = "rays";
-  std::string device = "cpu";   // "cpu" or "cuda" (refused with a message when unavailable)
-  int torch_threads = 0;        // torch intra-op threads (inter-op: 1; OpenBLAS 1); 0: 1, or in
-                                // `socnav train` a share of train.threads
-  uint64_t seed = 0;            // initial weights and the policy's noise streams
+  std::string device = "cpu";  // "cpu" or "cuda" (refused with a message when unavailable)
+  int torch_threads = 0;       // torch intra-op threads (inter-op: 1; OpenBLAS 1); 0: 1, or in
+                               // `socnav train` a share of train.threads
+  uint64_t seed = 0;           // initial weights and the policy's noise streams
   double gamma = 0.99;
-  double tau = 0.005;           // Polyak factor of the target critics (and target encoder)
+  double tau = 0.005;  // Polyak factor of the target critics (and target encoder)
   int batch_size = 256;
   std::vector<int> hidden = {256, 256};  // actor and each critic
-  int feature_dim = 256;        // output of the learned map encoders (cnn, paper)
+  int feature_dim = 256;                 // output of the learned map encoders (cnn, paper)
   double actor_lr = 3e-4;
-  double critic_lr = 3e-4;      // critics and the encoder
+  double critic_lr = 3e-4;  // critics and the encoder
   double alpha_lr = 3e-4;
-  double init_alpha = 1.0;      // log alpha starts at log(init_alpha); the paper's log alpha 0
+  double init_alpha = 1.0;  // log alpha starts at log(init_alpha); the paper's log alpha 0
   bool auto_entropy = true;
   double target_entropy = -2.0;  // -|A|
   double log_std_min = -20.0;
@@ -80,7 +81,8 @@ struct SacConfig {
   // 0 at update N and stays off after (cloning for a fast start, then SAC alone).
   int64_t bc_decay_updates = 0;
   RaysConfig rays;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v.Field("encoder", encoder, OneOf{{"rays", "cnn", "paper", "vector"}});
     v.Field("device", device, OneOf{{"cpu", "cuda"}});
     v.Field("torch_threads", torch_threads, Range{0, 256});
@@ -112,12 +114,13 @@ struct ReplayConfig {
   double priority_collision = 4.0;  // a pedestrian collision
   double priority_near_ped = 3.5;   // a visible pedestrian within near_ped_m after the step
   double priority_other = 2.5;
-  double near_ped_m = 1.0;          // the reward's ped_avoidance_radius_m
+  double near_ped_m = 1.0;  // the reward's ped_avoidance_radius_m
   // Ended-episode observations kept (the next observation of a terminal transition);
   // 0: derived, capacity / 16 + 64 (episodes end at least every few dozen steps on average).
   int64_t final_capacity = 0;
-  uint64_t seed = 0;                // the sampling stream
-  template <class V> void Visit(V& v) {
+  uint64_t seed = 0;  // the sampling stream
+  template <class V>
+  void Visit(V& v) {
     v.Field("capacity", capacity, Range{1, 1e10});
     v.Field("sampling", sampling, OneOf{{"uniform", "reward_type"}});
     v.Field("priority_collision", priority_collision, Range{0.0, 1e6});

@@ -23,8 +23,8 @@ constexpr const char* kReplayFormat = "socnav-replay";
 constexpr int64_t kReplayVersion = 2;  // 1: the raw binary file before HDF5
 constexpr int kHeaderFields = 11;
 constexpr const char* kHeaderNames[kHeaderFields] = {
-    "map_cells", "vector_size", "capacity", "rows", "finals", "num_envs",
-    "row_writes", "final_writes", "added", "sample_calls", "serial"};
+    "map_cells",  "vector_size",  "capacity", "rows",         "finals", "num_envs",
+    "row_writes", "final_writes", "added",    "sample_calls", "serial"};
 constexpr uint64_t kSampleStream = 0x5a3b1e;
 // Per-row flags. kFlagDemo came later and reuses the byte, so older replay files load as
 // holding no demonstrations.
@@ -142,7 +142,8 @@ std::string ObservationMismatch(const ObsSpec& checkpoint, const ObsSpec& here) 
   std::string diff;
   auto add = [&](const std::string& key, const std::string& theirs, const std::string& ours) {
     if (theirs != ours)
-      diff += (diff.empty() ? "" : "; ") + key + " is " + theirs + " in the checkpoint, " + ours + " here";
+      diff += (diff.empty() ? "" : "; ") + key + " is " + theirs + " in the checkpoint, " + ours +
+              " here";
   };
   add("map_cells", std::to_string(checkpoint.map_cells), std::to_string(here.map_cells));
   add("vector_size", std::to_string(checkpoint.vector_size), std::to_string(here.vector_size));
@@ -150,7 +151,8 @@ std::string ObservationMismatch(const ObsSpec& checkpoint, const ObsSpec& here) 
   const YAML::Node theirs = YAML::Load(checkpoint.sensor), ours = YAML::Load(here.sensor);
   for (const auto& kv : ours) {
     const std::string key = kv.first.as<std::string>();
-    if (theirs[key]) add("sensor." + key, theirs[key].as<std::string>(), kv.second.as<std::string>());
+    if (theirs[key])
+      add("sensor." + key, theirs[key].as<std::string>(), kv.second.as<std::string>());
   }
   return diff;
 }
@@ -161,8 +163,7 @@ ObsView FinalObs(const BatchEnv& env) {
   return {env.final_local_maps(), env.final_ped_maps(), env.final_vector_obs()};
 }
 
-void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, double ped_dist_scale_m,
-                         uint8_t* kinds) {
+void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, uint8_t* kinds) {
   const int n = env.num_envs();
   for (int e = 0; e < n; ++e) {
     if (env.info()[e] & kInfoPedCollision) {
@@ -170,12 +171,8 @@ void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, double
       continue;
     }
     const bool ended = env.terminated()[e] || env.truncated()[e];
-    const float* v = (ended ? env.final_vector_obs() : env.vector_obs()) + e * env.vector_size();
-    // The nearest pedestrian comes first; its flag is +1 when it is visible (less when it is
-    // only remembered, with sensor.ped_memory_in_slots).
-    const float flag = v[kObsPedOffset + 3];
-    const double d = (double(v[kObsPedOffset]) + 1.0) * 0.5 * ped_dist_scale_m;
-    kinds[e] = flag >= 1.0f && d <= config.near_ped_m ? kKindNearPed : kKindOther;
+    const double d = ended ? env.final_nearest_visible_m(e) : env.nearest_visible_m(e);
+    kinds[e] = d <= config.near_ped_m ? kKindNearPed : kKindOther;
   }
 }
 
@@ -204,17 +201,16 @@ struct ReplayBuffer::Store {
   }
   std::unique_ptr<uint8_t[]> local, ped, flags, kind;
   std::unique_ptr<float[]> vec, action, reward;
-  std::unique_ptr<int64_t[]> next;   // >= 0: row of the next observation; < 0: -(final slot + 1)
+  std::unique_ptr<int64_t[]> next;  // >= 0: row of the next observation; < 0: -(final slot + 1)
   std::unique_ptr<uint64_t[]> serial;
-  std::unique_ptr<int32_t[]> pos;    // position in members_[kind], -1 when not a transition
+  std::unique_ptr<int32_t[]> pos;  // position in members_[kind], -1 when not a transition
   std::unique_ptr<uint8_t[]> f_local, f_ped;
   std::unique_ptr<float[]> f_vec;
   std::unique_ptr<int64_t[]> f_owner;
   std::unique_ptr<uint64_t[]> f_owner_serial;
 };
 
-int64_t ReplayBuffer::RequiredBytes(const ReplayConfig& config, const ObsSpec& spec,
-                                    int num_envs) {
+int64_t ReplayBuffer::RequiredBytes(const ReplayConfig& config, const ObsSpec& spec, int num_envs) {
   return RowsOf(config, num_envs) * (ObsBytes(spec) + kRowExtraBytes) +
          FinalsOf(config, num_envs) * (ObsBytes(spec) + kFinalExtraBytes);
 }
@@ -235,8 +231,7 @@ ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int 
   if (config.capacity < num_envs)
     throw ConfigError("replay.capacity=" + std::to_string(config.capacity) +
                       " is below the number of envs (" + std::to_string(num_envs) + ")");
-  if (spec.map_cells < 0 || spec.vector_size < 1)
-    throw ConfigError("replay: bad observation spec");
+  if (spec.map_cells < 0 || spec.vector_size < 1) throw ConfigError("replay: bad observation spec");
   rows_ = RowsOf(config, num_envs);
   if (rows_ >= std::numeric_limits<int32_t>::max())
     throw ConfigError("replay.capacity: at most 2,000,000,000 transitions");
@@ -247,9 +242,8 @@ ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int 
   const int64_t avail = AvailableBytes();
   if (avail >= 0 && need > avail) {
     const int64_t per = ObsBytes(spec) + kRowExtraBytes;
-    throw ConfigError("replay.capacity=" + std::to_string(config.capacity) + " needs " +
-                      GiB(need) + " (" + std::to_string(per) + " bytes per transition) but only " +
-                      GiB(avail) +
+    throw ConfigError("replay.capacity=" + std::to_string(config.capacity) + " needs " + GiB(need) +
+                      " (" + std::to_string(per) + " bytes per transition) but only " + GiB(avail) +
                       " is available (MemAvailable); lower replay.capacity to at most " +
                       std::to_string(std::max<int64_t>(0, avail * 8 / 10 / per)));
   }
@@ -269,6 +263,12 @@ ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int 
   s_->f_vec = Store::Make<float>(finals_ * spec.vector_size);
   s_->f_owner = Store::Make<int64_t>(finals_);
   s_->f_owner_serial = Store::Make<uint64_t>(finals_);
+  // The final observations fill one per ended episode, which takes hours at the default
+  // capacity: left lazy, their pages made resident memory creep up long after the main ring was
+  // full (about 4 KB per episode). Touched now, the run's memory is flat once the ring is full.
+  std::memset(s_->f_local.get(), 0, size_t(finals_ * local_bytes_));
+  std::memset(s_->f_ped.get(), 0, size_t(finals_ * ped_bytes_));
+  std::memset(s_->f_vec.get(), 0, sizeof(float) * size_t(finals_ * spec.vector_size));
   members_.resize(kNumTransitionKinds);
   pending_row_.assign(size_t(num_envs), -1);
   pending_serial_.assign(size_t(num_envs), 0);
@@ -279,9 +279,9 @@ ReplayBuffer::~ReplayBuffer() = default;
 std::string ReplayBuffer::Describe() const {
   const int64_t bytes = RequiredBytes(config_, spec_, num_envs_);
   std::ostringstream s;
-  s << "replay: " << config_.capacity << " transitions x "
-    << (ObsBytes(spec_) + kRowExtraBytes) << " bytes (maps packed 2+1 bits per cell) + "
-    << finals_ << " final observations = " << GiB(bytes) << ", sampling " << config_.sampling;
+  s << "replay: " << config_.capacity << " transitions x " << (ObsBytes(spec_) + kRowExtraBytes)
+    << " bytes (maps packed 2+1 bits per cell) + " << finals_
+    << " final observations = " << GiB(bytes) << ", sampling " << config_.sampling;
   return s.str();
 }
 
@@ -352,9 +352,9 @@ void ReplayBuffer::Add(const float* actions, const float* rewards, const uint8_t
       s_->action[2 * row] = actions[2 * e];
       s_->action[2 * row + 1] = actions[2 * e + 1];
       s_->reward[row] = rewards[e];
-      s_->flags[row] = uint8_t((terminated[e] ? kFlagTerminated : 0) |
-                               (truncated[e] ? kFlagTruncated : 0) |
-                               (demos && demos[e] ? kFlagDemo : 0));
+      s_->flags[row] =
+          uint8_t((terminated[e] ? kFlagTerminated : 0) | (truncated[e] ? kFlagTruncated : 0) |
+                  (demos && demos[e] ? kFlagDemo : 0));
     }
     if (ended && alive) {
       // The next observation is the final one; its slot's previous owner loses its transition.
@@ -394,8 +394,7 @@ void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps) {
                                             config_.priority_collision};
   double wsum = 0;
   for (int k = 0; k < kNumTransitionKinds; ++k) {
-    w[k] = double(members_[size_t(k)].size()) *
-           (config_.sampling == "uniform" ? 1.0 : prio[k]);
+    w[k] = double(members_[size_t(k)].size()) * (config_.sampling == "uniform" ? 1.0 : prio[k]);
     wsum += w[k];
   }
   if (!(wsum > 0)) throw Error("replay: every stored transition has priority 0");
@@ -458,8 +457,8 @@ void ReplayBuffer::Save(const std::filesystem::path& path) const {
     f.SetAttr("format", kReplayFormat);
     f.SetAttr("version", int64_t(kReplayVersion));
     const int64_t header[] = {spec_.map_cells, spec_.vector_size, config_.capacity, rows_,
-                              finals_, num_envs_, row_writes_, final_writes_, added_,
-                              sample_calls_, int64_t(serial_)};
+                              finals_,         num_envs_,         row_writes_,      final_writes_,
+                              added_,          sample_calls_,     int64_t(serial_)};
     for (int i = 0; i < kHeaderFields; ++i) f.SetAttr(kHeaderNames[i], header[i]);
     const size_t n = size_t(num_envs_);
     put("pending_row", pending_row_.data(), {n});
@@ -467,7 +466,8 @@ void ReplayBuffer::Save(const std::filesystem::path& path) const {
     for (int k = 0; k < kNumTransitionKinds; ++k)
       put(kMemberNames[k], members_[size_t(k)].data(), {members_[size_t(k)].size()});
     // Only the rows written so far hold data.
-    const size_t r = size_t(std::min(row_writes_, rows_)), fn = size_t(std::min(final_writes_, finals_));
+    const size_t r = size_t(std::min(row_writes_, rows_)),
+                 fn = size_t(std::min(final_writes_, finals_));
     const size_t vs = size_t(spec_.vector_size), lb = size_t(local_bytes_), pb = size_t(ped_bytes_);
     put("local_maps", s_->local.get(), {r, lb});
     put("ped_maps", s_->ped.get(), {r, pb});
@@ -518,13 +518,14 @@ void ReplayBuffer::Load(const std::filesystem::path& path) {
       throw InputError(p, "replay format version " + std::to_string(version) +
                               ", this build reads " + std::to_string(kReplayVersion));
     for (int i = 0; i < kHeaderFields; ++i) h[i] = f.IntAttr(kHeaderNames[i]);
-    const int64_t mine[] = {spec_.map_cells, spec_.vector_size, config_.capacity, rows_, finals_,
-                            num_envs_};
+    const int64_t mine[] = {spec_.map_cells, spec_.vector_size, config_.capacity,
+                            rows_,           finals_,           num_envs_};
     for (int i = 0; i < 6; ++i)
       if (h[i] != mine[i])
-        throw InputError(p, std::string("replay mismatch: ") + (i == 2 ? "replay.capacity" : kHeaderNames[i]) + " is " +
-                                std::to_string(h[i]) + " in the file, " +
-                                std::to_string(mine[i]) + " here");
+        throw InputError(p, std::string("replay mismatch: ") +
+                                (i == 2 ? "replay.capacity" : kHeaderNames[i]) + " is " +
+                                std::to_string(h[i]) + " in the file, " + std::to_string(mine[i]) +
+                                " here");
     const int64_t row_writes = h[6], final_writes = h[7];
     if (row_writes < 0 || final_writes < 0) throw InputError(p, "corrupt replay header");
     clear();
@@ -543,7 +544,8 @@ void ReplayBuffer::Load(const std::filesystem::path& path) {
       members_[size_t(k)].resize(shape[0]);
       get(kMemberNames[k], members_[size_t(k)].data(), shape[0]);
     }
-    const size_t r = size_t(std::min(row_writes, rows_)), fn = size_t(std::min(final_writes, finals_));
+    const size_t r = size_t(std::min(row_writes, rows_)),
+                 fn = size_t(std::min(final_writes, finals_));
     const size_t vs = size_t(spec_.vector_size), lb = size_t(local_bytes_), pb = size_t(ped_bytes_);
     get("local_maps", s_->local.get(), r * lb);
     get("ped_maps", s_->ped.get(), r * pb);

@@ -16,7 +16,7 @@
 //   std::printf("%s\n", replay.Describe().c_str());
 //   env.Reset();  replay.Start(CurrentObs(env));
 //   loop: write env.actions(), copy them to `actions`; env.Step();
-//         ClassifyTransitions(env, config.replay, ped_scale, kinds);     // only for reward_type
+//         ClassifyTransitions(env, config.replay, kinds);                // only for reward_type
 //         replay.Add(actions, env.rewards(), env.terminated(), env.truncated(), CurrentObs(env),
 //                    FinalObs(env), kinds);
 //         replay.Sample(batch_size, &batch);  learner.Update(batch);
@@ -54,17 +54,16 @@ inline constexpr int kNumTransitionKinds = 3;
 
 // Kinds of the N transitions of the last env.Step(): a pedestrian collision, else a visible
 // pedestrian within config.near_ped_m in the observation after the step (the final one where
-// the episode ended), else other. `ped_dist_scale_m` is sensor.ped_dist_scale_m.
-void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, double ped_dist_scale_m,
-                         uint8_t* kinds);
+// the episode ended), else other.
+void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, uint8_t* kinds);
 
 // A sampled batch: decoded uint8 codes (never floats), ready for SacLearner::Update.
 struct ReplayBatch {
   int size = 0;
   std::vector<uint8_t> local_maps, ped_maps, next_local_maps, next_ped_maps;  // [B, cells^2]
-  std::vector<float> vector_obs, next_vector_obs;                            // [B, vector_size]
-  std::vector<float> actions;                                                // [B, 2]
-  std::vector<float> rewards;                                                // [B]
+  std::vector<float> vector_obs, next_vector_obs;                             // [B, vector_size]
+  std::vector<float> actions;                                                 // [B, 2]
+  std::vector<float> rewards;                                                 // [B]
   std::vector<uint8_t> terminated;  // [B] 1: success or collision, the target does not bootstrap
   std::vector<uint8_t> kinds;       // [B] TransitionKind
   std::vector<uint8_t> demos;       // [B] 1: a teacher chose the action (Add's `demos`)
@@ -132,7 +131,7 @@ class ReplayBuffer {
   int64_t rows_ = 0, finals_ = 0;
   int64_t local_bytes_ = 0, ped_bytes_ = 0;  // packed bytes per observation
   std::unique_ptr<Store> s_;
-  std::vector<int64_t> pending_row_;        // per env: the row of its current observation
+  std::vector<int64_t> pending_row_;  // per env: the row of its current observation
   std::vector<uint64_t> pending_serial_;
   std::vector<std::vector<int32_t>> members_;  // per kind: rows of complete transitions
   int64_t row_writes_ = 0, final_writes_ = 0, added_ = 0, sample_calls_ = 0;

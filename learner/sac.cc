@@ -4,14 +4,13 @@
 #include <dlfcn.h>
 #include <malloc.h>
 #include <torch/torch.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <mutex>
 #include <sstream>
-
-#include <yaml-cpp/yaml.h>
 
 #include "core/error.h"
 #include "core/files.h"
@@ -113,8 +112,9 @@ class PaperEncoder : public EncoderBase {
  public:
   PaperEncoder(const ObsSpec& spec, int feature_dim) {
     if (spec.vector_size != kVectorObsSize)
-      throw ConfigError("learner.encoder=paper needs the protocol's 26-float vector observation "
-                        "(no appended sensor.ped_memory_steps slots)");
+      throw ConfigError(
+          "learner.encoder=paper needs the protocol's 26-float vector observation "
+          "(no appended sensor.ped_memory_steps slots)");
     const int64_t f = feature_dim;
     for (int m = 0; m < 2; ++m) {
       const std::string p = m == 0 ? "local_" : "ped_";
@@ -160,14 +160,14 @@ class PaperEncoder : public EncoderBase {
     nn::Linear fc{nullptr};
   };
   Cnn cnn_[2];
-  nn::Linear goal_{nullptr}, waypoints_{nullptr}, action_{nullptr}, peds_{nullptr},
-      fuse_{nullptr};
+  nn::Linear goal_{nullptr}, waypoints_{nullptr}, action_{nullptr}, peds_{nullptr}, fuse_{nullptr};
 };
 
 std::shared_ptr<EncoderBase> MakeEncoder(const SacConfig& c, const ObsSpec& spec) {
   if (c.encoder == "vector") return std::make_shared<VectorEncoder>(spec);
   if (spec.map_cells < 2)
-    throw ConfigError("learner.encoder=" + c.encoder + " needs ego maps; this observation has "
+    throw ConfigError("learner.encoder=" + c.encoder +
+                      " needs ego maps; this observation has "
                       "none (use learner.encoder=vector)");
   if (c.encoder == "rays")
     return std::make_shared<RaysEncoder>(spec, c.rays.count * RayFeatures::kPerRay);
@@ -230,8 +230,10 @@ nn::Sequential Mlp(int64_t in, const std::vector<int>& hidden, int64_t out) {
 void XavierInit(nn::Module& m) {
   torch::NoGradGuard guard;
   for (auto& p : m.named_parameters()) {
-    if (p.key().find("weight") != std::string::npos) nn::init::xavier_uniform_(p.value());
-    else nn::init::zeros_(p.value());
+    if (p.key().find("weight") != std::string::npos)
+      nn::init::xavier_uniform_(p.value());
+    else
+      nn::init::zeros_(p.value());
   }
 }
 
@@ -503,8 +505,7 @@ struct SacPolicy::Impl {
 
 SacPolicy::SacPolicy(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 SacPolicy::~SacPolicy() = default;
-void SacPolicy::Act(const ObsView& obs, int n, bool deterministic, float* actions,
-                    int mean_rows) {
+void SacPolicy::Act(const ObsView& obs, int n, bool deterministic, float* actions, int mean_rows) {
   impl_->Act(obs, n, deterministic, impl_->stream, impl_->calls++, mean_rows, actions);
 }
 const SacConfig& SacPolicy::config() const { return impl_->config; }
@@ -549,9 +550,9 @@ struct SacLearner::Impl {
     critic = Critic(encoder->out_dim, c);
     target_encoder = MakeEncoder(c, s);
     target_critic = Critic(encoder->out_dim, c);
-    for (nn::Module* m : std::initializer_list<nn::Module*>{
-             encoder.get(), actor.ptr().get(), critic.ptr().get(), target_encoder.get(),
-             target_critic.ptr().get()})
+    for (nn::Module* m :
+         std::initializer_list<nn::Module*>{encoder.get(), actor.ptr().get(), critic.ptr().get(),
+                                            target_encoder.get(), target_critic.ptr().get()})
       m->to(device);
     HardCopy(*encoder, *target_encoder);
     HardCopy(*critic, *target_critic);
@@ -562,11 +563,13 @@ struct SacLearner::Impl {
     std::vector<Tensor> critic_params = critic->parameters();
     for (auto& p : encoder->parameters()) {
       // The reference's frozen encoder: no gradient is computed into it at all.
-      if (c.freeze_encoder) p.set_requires_grad(false);
-      else critic_params.push_back(p);
+      if (c.freeze_encoder)
+        p.set_requires_grad(false);
+      else
+        critic_params.push_back(p);
     }
-    critic_opt = std::make_unique<torch::optim::Adam>(critic_params,
-                                                      torch::optim::AdamOptions(c.critic_lr));
+    critic_opt =
+        std::make_unique<torch::optim::Adam>(critic_params, torch::optim::AdamOptions(c.critic_lr));
     actor_opt = std::make_unique<torch::optim::Adam>(actor->parameters(),
                                                      torch::optim::AdamOptions(c.actor_lr));
     alpha_opt = std::make_unique<torch::optim::Adam>(std::vector<Tensor>{log_alpha},
@@ -589,8 +592,8 @@ struct SacLearner::Impl {
             .to(torch::kFloat)
             .neg_()
             .add_(1.0);
-    const Tensor eps = Noise(noise_seed, kUpdateStream, uint64_t(updates), 2 * b, kActionDim,
-                             device);
+    const Tensor eps =
+        Noise(noise_seed, kUpdateStream, uint64_t(updates), 2 * b, kActionDim, device);
     const Tensor eps_next = eps.narrow(0, 0, b), eps_pi = eps.narrow(0, b, b);
     const Tensor alpha = log_alpha.detach().exp();
     SacLosses out;
@@ -735,7 +738,8 @@ struct SacLearner::Impl {
     const std::string diff = ArchitectureMismatch(p, config, spec);
     if (!diff.empty()) throw InputError(source, "checkpoint does not match: " + diff);
     const std::string obs = ObservationMismatch(p.spec, spec);
-    if (!obs.empty()) throw InputError(source, "checkpoint was trained on another observation: " + obs);
+    if (!obs.empty())
+      throw InputError(source, "checkpoint was trained on another observation: " + obs);
     try {
       torch::serialize::InputArchive archive;
       std::istringstream in(p.payload);
@@ -765,8 +769,8 @@ struct SacLearner::Impl {
       torch::NoGradGuard guard;
       log_alpha.copy_(la.to(device));
     } catch (const c10::Error& e) {
-      throw InputError(source, std::string("bad checkpoint payload: ") +
-                                   e.what_without_backtrace());
+      throw InputError(source,
+                       std::string("bad checkpoint payload: ") + e.what_without_backtrace());
     }
     updates = p.header["updates"].as<int64_t>();
     act_calls = p.header["act_calls"].as<uint64_t>();
@@ -803,8 +807,8 @@ void SacLearner::Act(const ObsView& obs, int n, bool deterministic, float* actio
   if (deterministic) {
     a = torch::tanh(m.actor->Heads(feat).first);
   } else {
-    const Tensor eps = Noise(m.noise_seed, kLearnerActStream, m.act_calls++, n, kActionDim,
-                             m.device);
+    const Tensor eps =
+        Noise(m.noise_seed, kLearnerActStream, m.act_calls++, n, kActionDim, m.device);
     a = m.actor->Sample(feat, eps).first;
   }
   WriteActions(a, actions);

@@ -52,8 +52,8 @@ void ApplyTorchThreads(int threads);
 bool CudaAvailable();
 
 struct SacLosses {
-  double critic = 0;     // sum of both critics' mean squared TD errors
-  double actor = 0;      // mean of alpha log pi - min Q
+  double critic = 0;  // sum of both critics' mean squared TD errors
+  double actor = 0;   // mean of alpha log pi - min Q
   double alpha_loss = 0;
   double alpha = 0;      // the alpha used in this update
   double entropy = 0;    // mean -log pi of the sampled actions

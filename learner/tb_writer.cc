@@ -42,8 +42,7 @@ void PutBytesField(std::string& out, int field, std::string_view bytes) {
 }
 
 double WallTime() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace
@@ -93,8 +92,8 @@ TensorBoardWriter::TensorBoardWriter(const std::filesystem::path& dir) {
   char host[256] = "localhost";
   gethostname(host, sizeof host - 1);
   std::filesystem::create_directories(dir);
-  path_ = dir / ("events.out.tfevents." + std::to_string(int64_t(WallTime())) + "." + host +
-                 "." + std::to_string(::getpid()));
+  path_ = dir / ("events.out.tfevents." + std::to_string(int64_t(WallTime())) + "." + host + "." +
+                 std::to_string(::getpid()));
   file_ = std::fopen(path_.c_str(), "wb");
   if (!file_) throw InputError(path_.string(), "cannot create the TensorBoard event file");
   const std::string r = FrameRecord(EncodeFileVersionEvent(WallTime()));

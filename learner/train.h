@@ -33,10 +33,12 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "core/config.h"
+#include "engine/dwa.h"
 #include "engine/replanner.h"
 #include "engine/takeover.h"
 #include "envs/batch_env.h"
@@ -45,12 +47,12 @@
 namespace socnav {
 
 struct TrainLoopConfig {
-  std::string name;               // run folder name under runs/; "" = the config file's stem
+  std::string name;  // run folder name under runs/; "" = the config file's stem
   int num_envs = 32;
   double updates_per_step = 0.02;  // SAC updates per collected env transition
-  int64_t warmup_steps = 10000;   // uniform random actions, and no update before the replay
-                                  // holds this many transitions
-  double epsilon_random = 0.0;    // after warm-up: a uniform random action with this probability
+  int64_t warmup_steps = 10000;    // uniform random actions, and no update before the replay
+                                   // holds this many transitions
+  double epsilon_random = 0.0;     // after warm-up: a uniform random action with this probability
   // After warm-up, this fraction of the env slots (the last ones) act with the policy's mean
   // action, as validation and `socnav eval` do, and skip epsilon_random: the replay then holds
   // the states the deterministic policy gets into (a stall it cannot leave, a stand-off), which
@@ -60,33 +62,21 @@ struct TrainLoopConfig {
   // the `straight` waypoint follower, skipping epsilon_random: off-policy demonstrations of
   // driving on through a pedestrian who makes way, which the learned policy rarely tries.
   double straight_fraction = 0.0;
-  // A mean-action slot whose robot has not got 0.3 m away from where it was in this many steps
-  // is stalled: `straight` drives it for the rest of the episode, so the replay holds what
-  // driving on does from the states the deterministic policy cannot leave (0: never).
-  int takeover_steps = 0;
-  // Who drives a stalled slot (engine/takeover.h): `straight` pushes on to the end of the
-  // episode; `yield`, when the nearest pedestrian is within yield_radius_m, backs the robot
-  // yield_back_m along its own path, waits there until that pedestrian is yield_clear_m away
-  // (at most yield_max_steps in all) and hands back to the policy; `aside`, as yield, steps to
-  // the nearest free point yield_aside_clear_m off the pedestrian's way when there is one.
-  // The defaults are the teacher's own (engine/takeover.h).
-  std::string takeover = "straight";
-  double yield_radius_m = TakeoverConfig{}.yield_radius_m;
-  double yield_back_m = TakeoverConfig{}.yield_back_m;
-  double yield_clear_m = TakeoverConfig{}.yield_clear_m;
-  int yield_max_steps = TakeoverConfig{}.yield_max_steps;
-  double yield_aside_clear_m = TakeoverConfig{}.yield_aside_clear_m;
+  // The teacher of stalled mean-action slots (engine/takeover.h): a slot whose robot has not
+  // got 0.3 m away from where it was in teacher.stall_steps steps is driven by `straight`
+  // (teacher.mode straight), or backs out of a pedestrian's way and hands back (yield, aside).
+  TakeoverConfig teacher;
   // Added to the reward of the transition on which a teacher takes a slot over (0: none): with
   // it the teacher's rescue does not make stalling look free to the critic.
   double takeover_penalty = 0.0;
   // Which transitions the replay marks as demonstrations, for learner.bc_weight: `takeovers`
   // (the steps a takeover teacher drove) or `teachers` (those and the `straight` slots).
   std::string bc_demos = "takeovers";
-  int64_t log_interval = 10000;   // env steps between metrics.jsonl lines
-  int policy_sync_updates = 20;   // updates between weight copies into the collection policy
-  int64_t budget_steps = 0;       // stop at this many env steps in total (0: no limit)
-  double budget_minutes = 0;      // stop after this much wall-clock time this session (0: none)
-  uint64_t seed = 0;              // random actions
+  int64_t log_interval = 10000;  // env steps between metrics.jsonl lines
+  int policy_sync_updates = 20;  // updates between weight copies into the collection policy
+  int64_t budget_steps = 0;      // stop at this many env steps in total (0: no limit)
+  double budget_minutes = 0;     // stop after this much wall-clock time this session (0: none)
+  uint64_t seed = 0;             // random actions
   // The thread budget (0: every core). Unless set explicitly, env.threads and
   // learner.torch_threads are derived from it: the learner gets half (at least one), collection
   // the rest; with `synchronous` both get all of it, as they take turns.
@@ -96,7 +86,8 @@ struct TrainLoopConfig {
   // resumed run (with checkpoint.replay) continues exactly as the uninterrupted one would.
   // Slower on two or more cores, since collection and learning no longer overlap.
   bool synchronous = false;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v.Field("name", name);
     v.Field("num_envs", num_envs, Range{1, 4096});
     v.Field("updates_per_step", updates_per_step, Range{0.0, 100.0});
@@ -104,13 +95,12 @@ struct TrainLoopConfig {
     v.Field("epsilon_random", epsilon_random, Range{0.0, 1.0});
     v.Field("mean_action_fraction", mean_action_fraction, Range{0.0, 1.0});
     v.Field("straight_fraction", straight_fraction, Range{0.0, 1.0});
-    v.Field("takeover_steps", takeover_steps, Range{0, 1e9});
-    v.Field("takeover", takeover);
-    v.Field("yield_radius_m", yield_radius_m, Range{0.0, 100.0});
-    v.Field("yield_back_m", yield_back_m, Range{0.0, 100.0});
-    v.Field("yield_clear_m", yield_clear_m, Range{0.0, 100.0});
-    v.Field("yield_max_steps", yield_max_steps, Range{1, 1e9});
-    v.Field("yield_aside_clear_m", yield_aside_clear_m, Range{0.0, 100.0});
+    v.Field("teacher", teacher);
+    v.Moved("takeover_steps", "train.teacher.stall_steps");
+    v.Moved("takeover", "train.teacher.mode");
+    for (const char* k : {"yield_radius_m", "yield_back_m", "yield_clear_m", "yield_max_steps",
+                          "yield_aside_clear_m"})
+      v.Moved(k, std::string("train.teacher.") + k);
     v.Field("takeover_penalty", takeover_penalty, Range{-1000.0, 1000.0});
     v.Field("bc_demos", bc_demos, OneOf{{"takeovers", "teachers"}});
     v.Field("log_interval", log_interval, Range{1, 1e12});
@@ -126,8 +116,9 @@ struct TrainLoopConfig {
 struct CheckpointConfig {
   int64_t interval_steps = 100000;  // env steps between checkpoints (0: only at the end)
   int keep_last = 3;
-  bool replay = false;              // also store the replay buffer (large: ~3.9 KB/transition)
-  template <class V> void Visit(V& v) {
+  bool replay = false;  // also store the replay buffer (large: ~3.9 KB/transition)
+  template <class V>
+  void Visit(V& v) {
     v.Field("interval_steps", interval_steps, Range{0, 1e15});
     v.Field("keep_last", keep_last, Range{1, 1e6});
     v.Field("replay", replay);
@@ -146,7 +137,8 @@ struct ValidationConfig {
   // Local planners validated once per run on the same episodes, as references for the curve
   // (validation.jsonl lines with "baseline"); [] for none.
   std::vector<std::string> baselines = {"straight"};
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v.Field("interval_steps", interval_steps, Range{0, 1e15});
     v.Field("episodes", episodes, Range{1, 1 << 20});
     v.Field("peds", peds, Range{0, 62});
@@ -166,6 +158,7 @@ struct TrainConfig : WorldConfig {
   CheckpointConfig checkpoint;
   ValidationConfig validation;
   GlobalPlannerConfig global;
+  DwaConfig dwa;  // for a `dwa` validation baseline
   TrainConfig() {
     env.split = "train";
     env.threads = 0;  // with learner.torch_threads: from train.threads (ResolveTrainConfig)
@@ -174,7 +167,8 @@ struct TrainConfig : WorldConfig {
     crowd.mode = "coop";
     replay.capacity = 200000;
   }
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     WorldConfig::Visit(v);
     v.Field("learner", learner);
     v.Field("replay", replay);
@@ -182,6 +176,7 @@ struct TrainConfig : WorldConfig {
     v.Field("checkpoint", checkpoint);
     v.Field("validation", validation);
     v.Field("global", global);
+    v.Field("dwa", dwa);
   }
 };
 
@@ -196,8 +191,8 @@ struct TrainOptions {
 
 struct TrainResult {
   int64_t env_steps = 0, updates = 0, episodes = 0;
-  bool stopped = false;          // options.stop ended it (not the budget)
-  double best_val_sr = -1;       // -1: no validation ran
+  bool stopped = false;     // options.stop ended it (not the budget)
+  double best_val_sr = -1;  // -1: no validation ran
   std::filesystem::path last_checkpoint;
   // Rates once learning had started (the ratio holding), before the final checkpoint; 0 when
   // the run ended inside the warm-up.
@@ -211,12 +206,14 @@ TrainConfig ResolveTrainConfig(const TrainConfig& config, const std::string& con
 // nothing to resume with it; ConfigError/InputError from the config, maps and checkpoints.
 TrainResult RunTraining(const TrainConfig& config, const TrainOptions& options);
 
-// Validation SR (percent) of a learner checkpoint, or of any local planner spec, via RunEval on
-// the validation episodes; writes the eval into out_dir.
-double ValidateCheckpoint(const TrainConfig& config, const std::filesystem::path& checkpoint,
-                          const std::filesystem::path& out_dir);
-double ValidateLocalPlanner(const TrainConfig& config, const std::string& local,
-                            const std::filesystem::path& out_dir);
+// The validation of a learner checkpoint, or of any local planner spec: RunEval on the
+// validation episodes, written into out_dir; returns its summary (summary.json's object;
+// ["pooled"]["sr"] is the SR in percent).
+nlohmann::json ValidateCheckpoint(const TrainConfig& config,
+                                  const std::filesystem::path& checkpoint,
+                                  const std::filesystem::path& out_dir);
+nlohmann::json ValidateLocalPlanner(const TrainConfig& config, const std::string& local,
+                                    const std::filesystem::path& out_dir);
 
 // Makes MakeLocalPolicy accept "sac:<checkpoint>" (deterministic actions) through the engine's
 // factory hook (engine/policy_registry.h): the engine cannot depend on learner/, and a static

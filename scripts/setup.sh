@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 preset="${1:-release}"
 
 packages=(
-  build-essential cmake pkg-config git
+  build-essential cmake pkg-config git clang-format
   libeigen3-dev libomp-dev
   libtorch-dev libopenblas0-pthread
   libhdf5-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libpng-dev

@@ -30,7 +30,7 @@ function(socnav_module_tests module)
   endforeach()
 endfunction()
 
-socnav_module_tests(core socnav_core)
+socnav_module_tests(core socnav_core OpenMP::OpenMP_CXX)
 socnav_module_tests(envs socnav_envs)
 socnav_module_tests(engine socnav_engine)
 socnav_module_tests(cli socnav_engine)

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -13,7 +14,8 @@ namespace socnav::testing {
 // The iGibson maps folder when present (SOCNAV_MAPS or ../shared/maps/igibson), else "".
 inline std::filesystem::path IgibsonMapsDir() {
   if (const char* env = std::getenv("SOCNAV_MAPS")) return env;
-  std::filesystem::path p = std::filesystem::path(SOCNAV_SOURCE_DIR) / ".." / "shared" / "maps" / "igibson";
+  std::filesystem::path p =
+      std::filesystem::path(SOCNAV_SOURCE_DIR) / ".." / "shared" / "maps" / "igibson";
   return std::filesystem::exists(p / "Rs.png") ? p : std::filesystem::path();
 }
 
@@ -36,10 +38,39 @@ inline CommandResult RunCommand(const std::string& command) {
 
 // A fresh temporary directory for one test.
 inline std::filesystem::path TempDir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("socnav_test_" + name + "_" + std::to_string(::getpid()));
+  auto dir = std::filesystem::temp_directory_path() /
+             ("socnav_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+// Writes a ROS map_server map of a walled room (width_m x height_m, one inner wall with a
+// doorway) at `resolution_m` per pixel into `dir`; returns the YAML's path.
+inline std::filesystem::path WriteRosRoom(const std::filesystem::path& dir, double resolution_m,
+                                          double width_m = 16.0, double height_m = 10.0) {
+  const int w = int(width_m / resolution_m + 0.5), h = int(height_m / resolution_m + 0.5);
+  const int wall = std::max(1, int(0.2 / resolution_m + 0.5));
+  std::string pixels(size_t(w) * size_t(h), char(254));  // free (map_server: white)
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const bool border = x < wall || y < wall || x >= w - wall || y >= h - wall;
+      const bool inner =
+          x >= w / 2 && x < w / 2 + wall && (y < h / 3 || y > h / 3 + int(1.2 / resolution_m));
+      if (border || inner) pixels[size_t(y) * size_t(w) + size_t(x)] = char(0);  // occupied
+    }
+  const std::filesystem::path pgm = dir / "room.pgm", yaml = dir / "room.yaml";
+  FILE* f = std::fopen(pgm.c_str(), "wb");
+  std::fprintf(f, "P5\n%d %d\n255\n", w, h);
+  std::fwrite(pixels.data(), 1, pixels.size(), f);
+  std::fclose(f);
+  f = std::fopen(yaml.c_str(), "w");
+  std::fprintf(f,
+               "image: room.pgm\nresolution: %g\norigin: [-1.0, -2.0, 0.0]\nnegate: 0\n"
+               "occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+               resolution_m);
+  std::fclose(f);
+  return yaml;
 }
 
 }  // namespace socnav::testing

@@ -1,6 +1,8 @@
-# The `socnav` command: one executable, one file per subcommand.
-add_executable(socnav
-  main.cc
+# The `socnav` command, one file per subcommand, built twice:
+#   socnav        links no torch and starts in milliseconds; the commands that run a network
+#                 (train, average, bench learner|train) and any `sac:` planner re-exec
+#   socnav-learn  beside it: the same commands with the learner (libtorch) linked in.
+set(socnav_commands
   cmd_maps.cc
   cmd_plan.cc
   cmd_bench.cc
@@ -10,9 +12,16 @@ add_executable(socnav
   cmd_render_episode.cc
   cmd_bench_env.cc
   cmd_bench_dwa.cc
-  cmd_bench_learner.cc
-  cmd_bench_train.cc
-  cmd_train.cc
   cmd_sweep.cc
 )
-target_link_libraries(socnav PRIVATE socnav_engine socnav_learner CLI11::CLI11)
+add_library(socnav_commands OBJECT ${socnav_commands})
+target_link_libraries(socnav_commands PRIVATE socnav_engine CLI11::CLI11)
+
+add_executable(socnav-learn main.cc cmd_train.cc cmd_bench_learner.cc cmd_bench_train.cc)
+target_compile_definitions(socnav-learn PRIVATE SOCNAV_WITH_LEARNER)
+target_link_libraries(socnav-learn PRIVATE socnav_commands socnav_learner CLI11::CLI11)
+
+add_executable(socnav main.cc learner_forward.cc)
+target_link_libraries(socnav PRIVATE socnav_commands socnav_engine CLI11::CLI11)
+# Building socnav builds the learner beside it.
+add_dependencies(socnav socnav-learn)

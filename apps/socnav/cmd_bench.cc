@@ -1,9 +1,9 @@
 // `socnav bench ...`: timing of the engine's kernels, one JSON object per measurement with --json.
 //
 // `bench` is a parent command; each measurement is a subcommand added by its own function
-// (AddBenchPlanCommand below). Another measurement (`bench env`, `bench dwa`, `bench learner`, `bench train`)
-// gets a `void AddBench<Name>Command(CLI::App* bench, Runner* run)` declared in commands.h,
-// defined in its own file, and one call in AddBenchCommands.
+// (AddBenchPlanCommand below). Another measurement (`bench env`, `bench dwa`, `bench learner`,
+// `bench train`) gets a `void AddBench<Name>Command(CLI::App* bench, Runner* run)` declared in
+// commands.h, defined in its own file, and one call in AddBenchCommands.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,26 +16,24 @@
 
 #include "apps/socnav/commands.h"
 #include "core/error.h"
-#include "envs/astar.h"
 #include "core/rng.h"
 #include "engine/replanner.h"
+#include "envs/astar.h"
 #include "envs/episode.h"
 #include "envs/global_planner.h"
 #include "envs/map_loaders.h"
+#include "envs/scenes.h"
 
 namespace socnav::cli {
 namespace {
 
-// The paper's test scenes (shared/maps/README.md).
-const char* const kTestScenes[] = {"Beechwood_1", "Benevolence_2", "Ihlen_1",
-                                   "Wainscott_1", "Merom_1",       "Pomaria_2"};
-
 struct BenchPlanArgs {
   bool json = false;
   int plans = 1000;
-  std::string maps = "test";
+  std::string scenes = "auto";  // any scene argument; its test split
+  std::string maps;             // the old --maps test|proc
   uint64_t seed = 1;
-  std::string connectivity;  // "" = the config's planner.connectivity
+  std::string connectivity;      // "" = the config's planner.connectivity
   std::string planner = "none";  // none: plain A* on the static map; astar | ppp: a full replan
   int peds = 5;                  // astar | ppp: visible pedestrians near the path
   ConfigArgs config;
@@ -129,7 +127,8 @@ void SourceToJson(nlohmann::json& j, const std::string& conn, const std::string&
 // What `bench plan --config` reads: the world and the global planner's section.
 struct BenchPlanConfig : WorldConfig {
   GlobalPlannerConfig global;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     WorldConfig::Visit(v);
     v.Field("global", global);
   }
@@ -199,14 +198,16 @@ int RunBenchReplan(const BenchPlanArgs& args, const BenchPlanConfig& config,
     return 0;
   }
   if (!note.empty()) std::printf("note: %s\n", note.c_str());
-  std::printf("%s replan (costmap + A* + waypoints, %s-connected, one thread) on %zu %s maps, "
-              "%zu plans of %g-%g m (mean %.2f m), %d pedestrians near the path\n",
-              args.planner.c_str(), conn.c_str(), maps.size(), source.c_str(), requests.size(),
-              config.episode.min_path_m, config.episode.max_path_m, geodesic_m / n, args.peds);
+  std::printf(
+      "%s replan (costmap + A* + waypoints, %s-connected, one thread) on %zu %s maps, "
+      "%zu plans of %g-%g m (mean %.2f m), %d pedestrians near the path\n",
+      args.planner.c_str(), conn.c_str(), maps.size(), source.c_str(), requests.size(),
+      config.episode.min_path_m, config.episode.max_path_m, geodesic_m / n, args.peds);
   t.Print();
-  std::printf("  %.0f expansions per plan, %d of %zu found (no path %d, too long %d, start "
-              "blocked %d)\n",
-              double(expansions) / n, found, requests.size(), no_path, too_long, start_blocked);
+  std::printf(
+      "  %.0f expansions per plan, %d of %zu found (no path %d, too long %d, start "
+      "blocked %d)\n",
+      double(expansions) / n, found, requests.size(), no_path, too_long, start_blocked);
   return 0;
 }
 
@@ -215,24 +216,15 @@ int RunBenchPlan(const BenchPlanArgs& args) {
   const BenchPlanConfig config = args.config.LoadAs<BenchPlanConfig>();
   const std::filesystem::path dir = ResolveMapsDir(config.maps.dir);
 
-  // The iGibson test scenes when all are there, else generated plans (said in the output).
-  std::vector<std::string> specs;
-  std::string source = args.maps, note;
-  if (args.maps == "test") {
-    bool all = true;
-    for (const char* s : kTestScenes)
-      all = all && std::filesystem::exists(dir / (std::string(s) + ".png"));
-    if (all) {
-      specs.assign(std::begin(kTestScenes), std::end(kTestScenes));
-      source = "igibson";
-    } else {
+  // The test split of --scenes (auto: the iGibson test scenes when all are there, else
+  // generated plans; the output says which).
+  std::string note, source = SceneArgument(args.scenes, args.maps);
+  if (source == "auto") {
+    source = ResolveAutoSceneSet("test", dir);
+    if (source == "proc")
       note = "iGibson test maps not found in " + dir.string() + "; timed on generated plans";
-      source = "proc";
-    }
   }
-  if (specs.empty())
-    for (int i = 1; i <= 6; ++i) specs.push_back("proc:" + std::to_string(i));
-
+  const std::vector<std::string> specs = ResolveScenes(source, "test", dir);
   std::vector<PlanningMap> maps;
   for (const std::string& s : specs)
     maps.push_back(BuildPlanningMap(LoadMap(s, dir), config.maps.inflation_radius_m));
@@ -295,14 +287,12 @@ int RunBenchPlan(const BenchPlanArgs& args) {
 void AddBenchPlanCommand(CLI::App* bench, Runner* run) {
   auto args = std::make_shared<BenchPlanArgs>();
   CLI::App* cmd = bench->add_subcommand(
-      "plan", "A* (or a full PPP / A* replan) timing for 5-15 m episode paths on the iGibson test "
+      "plan",
+      "A* (or a full PPP / A* replan) timing for 5-15 m episode paths on the iGibson test "
       "maps (or generated plans)");
   cmd->add_flag("--json", args->json, "print one JSON object");
   cmd->add_option("--plans", args->plans, "number of timed plans (default 1000)");
-  cmd->add_option("--maps", args->maps,
-                  "test: the iGibson test scenes (generated plans when "
-                  "absent); proc: generated plans")
-      ->check(CLI::IsMember({"test", "proc"}));
+  AddScenesOption(cmd, &args->scenes, &args->maps, "test");
   cmd->add_option("--seed", args->seed, "seed of the sampled start/goal pairs (default 1)");
   cmd->add_option("--connectivity", args->connectivity, "4 or 8 (default: planner.connectivity)")
       ->check(CLI::IsMember({"4", "8"}));

@@ -19,7 +19,8 @@ struct BenchDwaArgs {
   int threads = 1;
   int peds = 5;
   int steps = 500;
-  std::string maps = "proc";
+  std::string scenes = "proc";  // any scene argument (envs/scenes.h)
+  std::string maps;             // the old --maps train|proc
   bool json = false;
   ConfigArgs config;
 };
@@ -27,7 +28,8 @@ struct BenchDwaArgs {
 // What `bench dwa --config` reads: the world and the `dwa:` section.
 struct BenchDwaConfig : WorldConfig {
   DwaConfig dwa;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     WorldConfig::Visit(v);
     v.Field("dwa", dwa);
   }
@@ -37,15 +39,7 @@ int RunBenchDwa(const BenchDwaArgs& args) {
   BenchDwaConfig config = args.config.LoadAs<BenchDwaConfig>();
   config.env.threads = args.threads;
   config.crowd.peds_min = config.crowd.peds_max = args.peds;
-  std::string set = "proc";
-  if (args.maps == "train") {
-    const auto dir = ResolveMapsDir(config.maps.dir);
-    if (std::filesystem::exists(dir / "Rs.png"))
-      set = "igibson";
-    else
-      std::fprintf(stderr, "bench dwa: iGibson maps not found in %s, using generated plans\n",
-                   dir.c_str());
-  }
+  const std::string set = SceneArgument(args.scenes, args.maps);
   config.env.scenes = set;
   config.env.split = "train";
   BatchEnv env(config, args.envs);
@@ -110,8 +104,7 @@ void AddBenchDwaCommand(CLI::App* bench, Runner* run) {
       ->check(CLI::Range(0, 62));
   cmd->add_option("--steps", args->steps, "timed batch steps (default 500)")
       ->check(CLI::Range(1, 100000000));
-  cmd->add_option("--maps", args->maps, "proc (generated plans, default) or train (iGibson)")
-      ->check(CLI::IsMember({"train", "proc"}));
+  AddScenesOption(cmd, &args->scenes, &args->maps, "train");
   cmd->add_flag("--json", args->json, "print one JSON object");
   AddConfigArgs(cmd, &args->config);
   cmd->callback([args, run] { *run = [args] { return RunBenchDwa(*args); }; });

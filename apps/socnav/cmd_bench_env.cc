@@ -19,7 +19,8 @@ struct BenchEnvArgs {
   int threads = 2;
   int peds = 5;
   int steps = 2000;
-  std::string maps = "train";
+  std::string scenes = "auto";  // any scene argument (envs/scenes.h)
+  std::string maps;             // the old --maps train|proc
   bool json = false;
   std::string planner = "none";  // global replanning (train mode) inside the timed loop
   int planner_threads = 1;
@@ -30,13 +31,8 @@ int RunBenchEnv(const BenchEnvArgs& args) {
   WorldConfig config = args.config.Load();
   config.env.threads = args.threads;
   config.crowd.peds_min = config.crowd.peds_max = args.peds;
-  // iGibson training maps when present, else (or with --maps proc) the generated train split.
-  std::string set = "proc";
-  if (args.maps == "train") {
-    const auto dir = ResolveMapsDir(config.maps.dir);
-    if (std::filesystem::exists(dir / "Rs.png")) set = "igibson";
-    else std::fprintf(stderr, "bench env: iGibson maps not found in %s, using generated plans\n", dir.c_str());
-  }
+  // The train split of --scenes (auto: the iGibson training maps when present, else generated).
+  const std::string set = SceneArgument(args.scenes, args.maps);
   config.env.scenes = set;
   config.env.split = "train";
   BatchEnv env(config, args.envs);
@@ -65,12 +61,17 @@ int RunBenchEnv(const BenchEnvArgs& args) {
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double sps = double(args.steps) * args.envs / s;
-  nlohmann::json j = {{"bench", "env"},         {"env_steps_per_s", sps},
-                      {"envs", args.envs},      {"threads", args.threads},
-                      {"peds", args.peds},      {"steps", args.steps},
-                      {"maps", set},            {"seconds", s},
-                      {"us_per_env_step_per_thread", 1e6 * s * args.threads / (double(args.steps) * args.envs)},
-                      {"episodes_finished", episodes}};
+  nlohmann::json j = {
+      {"bench", "env"},
+      {"env_steps_per_s", sps},
+      {"envs", args.envs},
+      {"threads", args.threads},
+      {"peds", args.peds},
+      {"steps", args.steps},
+      {"maps", set},
+      {"seconds", s},
+      {"us_per_env_step_per_thread", 1e6 * s * args.threads / (double(args.steps) * args.envs)},
+      {"episodes_finished", episodes}};
   // Replanning over the timed loop (latencies: the recent ring).
   const ReplanCounters c = replanner.counters();
   j["planner"] = args.planner;
@@ -94,15 +95,16 @@ int RunBenchEnv(const BenchEnvArgs& args) {
   if (args.json) {
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::printf("bench env: %.0f env steps/s (%d envs, %d threads, %d peds, %s maps, %d steps, %.2f s)\n",
-                sps, args.envs, args.threads, args.peds, set.c_str(), args.steps, s);
+    std::printf(
+        "bench env: %.0f env steps/s (%d envs, %d threads, %d peds, %s maps, %d steps, %.2f s)\n",
+        sps, args.envs, args.threads, args.peds, set.c_str(), args.steps, s);
     if (args.planner != "none")
-      std::printf("  replanning %s (%d threads): %lld requests, %lld applied, %lld dropped, "
-                  "%lld fallbacks, latency p50 %.3f ms, p99 %.3f ms\n",
-                  args.planner.c_str(), args.planner_threads,
-                  (long long)(c.requests - before.requests), (long long)(c.applied - before.applied),
-                  (long long)(c.dropped - before.dropped),
-                  (long long)(c.fallbacks - before.fallbacks), c.latency_p50_ms, c.latency_p99_ms);
+      std::printf(
+          "  replanning %s (%d threads): %lld requests, %lld applied, %lld dropped, "
+          "%lld fallbacks, latency p50 %.3f ms, p99 %.3f ms\n",
+          args.planner.c_str(), args.planner_threads, (long long)(c.requests - before.requests),
+          (long long)(c.applied - before.applied), (long long)(c.dropped - before.dropped),
+          (long long)(c.fallbacks - before.fallbacks), c.latency_p50_ms, c.latency_p99_ms);
   }
   return 0;
 }
@@ -116,13 +118,14 @@ void AddBenchEnvCommand(CLI::App* bench, Runner* run) {
   cmd->add_option("--threads", args->threads, "OpenMP threads")->check(CLI::Range(1, 1024));
   cmd->add_option("--peds", args->peds, "pedestrians per env")->check(CLI::Range(0, 62));
   cmd->add_option("--steps", args->steps, "timed batch steps")->check(CLI::Range(1, 100000000));
-  cmd->add_option("--maps", args->maps, "train (iGibson training maps) or proc (generated plans)")
-      ->check(CLI::IsMember({"train", "proc"}));
+  AddScenesOption(cmd, &args->scenes, &args->maps, "train");
   cmd->add_flag("--json", args->json, "print one JSON object");
-  cmd->add_option("--planner", args->planner,
-                  "global replanning in train mode inside the timed loop: none (default), astar, ppp")
+  cmd->add_option(
+         "--planner", args->planner,
+         "global replanning in train mode inside the timed loop: none (default), astar, ppp")
       ->check(CLI::IsMember({"none", "astar", "ppp"}));
-  cmd->add_option("--planner-threads", args->planner_threads, "replanner worker threads (default 1)")
+  cmd->add_option("--planner-threads", args->planner_threads,
+                  "replanner worker threads (default 1)")
       ->check(CLI::Range(1, 256));
   AddConfigArgs(cmd, &args->config);
   cmd->callback([args, run] { *run = [args] { return RunBenchEnv(*args); }; });

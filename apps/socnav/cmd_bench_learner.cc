@@ -16,7 +16,10 @@ namespace {
 
 struct LearnerSection {
   SacConfig learner;
-  template <class V> void Visit(V& v) { v.Field("learner", learner); }
+  template <class V>
+  void Visit(V& v) {
+    v.Field("learner", learner);
+  }
 };
 
 struct BenchLearnerArgs {
@@ -65,11 +68,11 @@ int RunBenchLearner(const BenchLearnerArgs& args) {
       j["device"] = c.device;
       std::printf("%s\n", j.dump().c_str());
     } else {
-      std::printf("%-7s batch %d: %.1f updates/s (%.2f ms per update, of which sampling %.2f ms), "
-                  "act %.2f ms for %d observations, %lld parameters, %d torch thread(s), %s\n",
-                  e.c_str(), args.batch, r.updates_per_s, r.update_ms, r.sample_ms, r.act_ms,
-                  r.act_batch, static_cast<long long>(r.parameters), c.torch_threads,
-                  c.device.c_str());
+      std::printf(
+          "%-7s batch %d: %.1f updates/s (%.2f ms per update, of which sampling %.2f ms), "
+          "act %.2f ms for %d observations, %lld parameters, %d torch thread(s), %s\n",
+          e.c_str(), args.batch, r.updates_per_s, r.update_ms, r.sample_ms, r.act_ms, r.act_batch,
+          static_cast<long long>(r.parameters), c.torch_threads, c.device.c_str());
     }
     std::fflush(stdout);
   }

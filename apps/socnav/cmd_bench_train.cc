@@ -21,6 +21,7 @@ struct BenchTrainArgs {
   int64_t warmup = 5000;
   int64_t replay = 200000;
   bool json = false;
+  std::string scenes;  // any scene argument; "" keeps the config's env.scenes
 };
 
 int RunBenchTrain(const BenchTrainArgs& args) {
@@ -34,6 +35,7 @@ int RunBenchTrain(const BenchTrainArgs& args) {
   if (args.warmup < 0) throw UsageError("--warmup: must be at least 0");
   if (args.replay < 1) throw UsageError("--replay: must be at least 1");
   TrainConfig config = LoadConfig<TrainConfig>(config_path, overrides);
+  if (!args.scenes.empty()) config.env.scenes = args.scenes;
   config.validation.interval_steps = 0;
   config.checkpoint.interval_steps = 0;
   config.train.warmup_steps = args.warmup;
@@ -43,8 +45,8 @@ int RunBenchTrain(const BenchTrainArgs& args) {
   config.replay.capacity = std::min(config.replay.capacity, args.replay);
   config = ResolveTrainConfig(config, config_path);
 
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("socnav-bench-train." + std::to_string(::getpid()));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("socnav-bench-train." + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   TrainOptions options;
   options.out_dir = dir;
@@ -80,12 +82,13 @@ int RunBenchTrain(const BenchTrainArgs& args) {
   if (args.json) {
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::printf("bench train: %.0f env steps/s and %.1f updates/s over %.1f s after the warm-up "
-                "(ratio %.3g, %d envs on %s, encoder %s, batch %d, %d env + %d torch threads%s)\n",
-                r.steady_env_steps_per_s, r.steady_updates_per_s, r.steady_s,
-                config.train.updates_per_step, config.train.num_envs, config.env.scenes.c_str(),
-                config.learner.encoder.c_str(), config.learner.batch_size, config.env.threads,
-                config.learner.torch_threads, config.train.synchronous ? ", synchronous" : "");
+    std::printf(
+        "bench train: %.0f env steps/s and %.1f updates/s over %.1f s after the warm-up "
+        "(ratio %.3g, %d envs on %s, encoder %s, batch %d, %d env + %d torch threads%s)\n",
+        r.steady_env_steps_per_s, r.steady_updates_per_s, r.steady_s, config.train.updates_per_step,
+        config.train.num_envs, config.env.scenes.c_str(), config.learner.encoder.c_str(),
+        config.learner.batch_size, config.env.threads, config.learner.torch_threads,
+        config.train.synchronous ? ", synchronous" : "");
   }
   return r.stopped ? signals.ExitStatus() : 0;
 }
@@ -103,6 +106,9 @@ void AddBenchTrainCommand(CLI::App* bench, Runner* run) {
   cmd->add_option("--replay", args->replay,
                   "replay capacity, at most the config's (default 200000)");
   cmd->add_flag("--json", args->json, "one JSON object (env_steps_per_s, updates_per_s, ...)");
+  cmd->add_option("--scenes", args->scenes,
+                  "scenes (as env.scenes: an iGibson name or PNG, a ROS map_server YAML, "
+                  "proc:<seed>[:<size_m>], or a scene set); default the config's");
   cmd->callback([args, run] { *run = [args] { return RunBenchTrain(*args); }; });
 }
 

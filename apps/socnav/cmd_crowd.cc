@@ -1,10 +1,9 @@
 // `socnav crowd <scenario.json> --steps N --out traj.csv`: a standalone ORCA crowd run, the same
 // scenario format as an RVO2 test harness would take, for comparing trajectories with RVO2.
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -43,7 +42,8 @@ class ScenarioReader {
   }
 
   double Number(const json& value, const std::string& where) const {
-    if (!value.is_number()) Fail("'" + where + "' must be a number, got " + std::string(value.type_name()));
+    if (!value.is_number())
+      Fail("'" + where + "' must be a number, got " + std::string(value.type_name()));
     const double v = value.get<double>();
     if (!std::isfinite(v)) Fail("'" + where + "' is not finite");
     return v;
@@ -180,11 +180,15 @@ void AddCrowdCommand(CLI::App& root, Runner* run) {
     int steps = 0;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = root.add_subcommand("crowd", "run an ORCA crowd scenario (JSON) and write its trajectories");
+  CLI::App* cmd =
+      root.add_subcommand("crowd", "run an ORCA crowd scenario (JSON) and write its trajectories");
   cmd->add_option("scenario", args->scenario, "scenario JSON")->required();
-  cmd->add_option("--steps", args->steps, "number of steps")->required()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--steps", args->steps, "number of steps")
+      ->required()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", args->out, "output CSV: step,agent,x,y,vx,vy")->required();
-  cmd->callback([run, args] { *run = [args] { return RunCrowd(args->scenario, args->steps, args->out); }; });
+  cmd->callback(
+      [run, args] { *run = [args] { return RunCrowd(args->scenario, args->steps, args->out); }; });
 }
 
 }  // namespace socnav::cli

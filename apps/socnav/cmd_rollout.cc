@@ -52,9 +52,13 @@ int RunRollout(const RolloutArgs& args) {
 
 void AddRolloutCommand(CLI::App& root, Runner* run) {
   auto args = std::make_shared<RolloutArgs>();
-  CLI::App* cmd = root.add_subcommand("rollout", "run episodes with a trivial policy, print records");
-  cmd->add_option("map", args->map, "map: proc:<seed>[:<size_m>], a scene name, a .png or a map.yaml")->required();
-  cmd->add_option("--policy", args->policy, "random or straight")->check(CLI::IsMember({"random", "straight"}));
+  CLI::App* cmd =
+      root.add_subcommand("rollout", "run episodes with a trivial policy, print records");
+  cmd->add_option("map", args->map,
+                  "map: proc:<seed>[:<size_m>], a scene name, a .png or a map.yaml")
+      ->required();
+  cmd->add_option("--policy", args->policy, "random or straight")
+      ->check(CLI::IsMember({"random", "straight"}));
   cmd->add_option("--episodes", args->episodes, "episodes to run")->check(CLI::Range(1, 1000000));
   cmd->add_option("--seed", args->seed, "episode seed");
   cmd->add_option("--envs", args->envs, "env slots run in parallel")->check(CLI::Range(1, 4096));

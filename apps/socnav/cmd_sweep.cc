@@ -57,7 +57,8 @@ int RunSweepCommand(const SweepArgs& args) {
 void AddSweepCommand(CLI::App& root, Runner* run) {
   auto args = std::make_shared<SweepArgs>();
   CLI::App* cmd = root.add_subcommand(
-      "sweep", "hyperparameter sweep of `socnav train` runs on an Optuna study (apps/sweep/README.md)");
+      "sweep",
+      "hyperparameter sweep of `socnav train` runs on an Optuna study (apps/sweep/README.md)");
   cmd->add_option("args", args->positional,
                   "sweep.yaml, then key=value: train config overrides for every trial, or "
                   "sweep.<key>=value for the sweep file's own keys");

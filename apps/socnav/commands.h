@@ -2,11 +2,10 @@
 // Shared pieces of the `socnav` subcommands. Each cmd_*.cc adds its subcommands to the root app
 // and, in the subcommand's callback, stores what to run in `*run`; main() runs it and turns
 // socnav::Error into one line on stderr and exit status 2.
-#include <CLI/CLI.hpp>
 #include <signal.h>
 
+#include <CLI/CLI.hpp>
 #include <atomic>
-
 #include <functional>
 #include <string>
 #include <vector>
@@ -24,7 +23,9 @@ struct ConfigArgs {
   WorldConfig Load() const { return LoadConfig<WorldConfig>(config_path, overrides); }
   // A command's own config: the world plus its sections (e.g. `global:`, `dwa:`).
   template <class C>
-  C LoadAs() const { return LoadConfig<C>(config_path, overrides); }
+  C LoadAs() const {
+    return LoadConfig<C>(config_path, overrides);
+  }
 };
 void AddConfigArgs(CLI::App* cmd, ConfigArgs* args);
 
@@ -41,13 +42,21 @@ class StopSignals {
   int ExitStatus() const { return signal() ? 128 + signal() : 3; }
 
  private:
-  struct sigaction old_int_ {}, old_term_{};
+  struct sigaction old_int_ {
+  }, old_term_{};
 };
 
 // Positional `[config.yaml] [key.sub=value ...]`: the first argument without '=' (before any
 // override) is the config file, the rest are overrides; anything else is a UsageError.
 void SplitConfigArgs(const std::string& command, const std::vector<std::string>& positional,
                      std::string* config_path, std::vector<std::string>* overrides);
+
+// `--scenes SPEC` (any scene argument: envs/scenes.h, ResolveScenes; the command uses its
+// `split`) and the older `--maps train|test|proc`, kept as an alias.
+void AddScenesOption(CLI::App* cmd, std::string* scenes, std::string* maps,
+                     const std::string& split);
+// The scene argument given: --maps train|test means "auto", proc "proc"; else --scenes.
+std::string SceneArgument(const std::string& scenes, const std::string& maps);
 
 // Parses "X,Y" into two numbers; UsageError naming the option otherwise.
 void ParsePoint(const std::string& option, const std::string& text, double* x, double* y);
@@ -61,6 +70,9 @@ void AddEvalCommand(CLI::App& root, Runner* run);
 void AddRenderEpisodeCommand(CLI::App& root, Runner* run);
 void AddTrainCommand(CLI::App& root, Runner* run);
 void AddSweepCommand(CLI::App& root, Runner* run);
+// The torch-free build (apps/socnav/learner_forward.cc): learner commands and `sac:` planners
+// re-exec socnav-learn with these arguments.
+void SetLearnerArgv(char** argv);
 void AddBenchEnvCommand(CLI::App* bench, Runner* run);
 void AddBenchDwaCommand(CLI::App* bench, Runner* run);
 void AddBenchLearnerCommand(CLI::App* bench, Runner* run);

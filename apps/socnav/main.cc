@@ -3,14 +3,17 @@
 
 #include <algorithm>
 #include <csignal>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
+#include <string>
 
 #include "apps/socnav/commands.h"
 #include "core/config.h"
 #include "core/error.h"
+#ifdef SOCNAV_WITH_LEARNER
 #include "learner/train.h"
+#endif
 
 namespace socnav::cli {
 
@@ -68,13 +71,30 @@ void SplitConfigArgs(const std::string& command, const std::vector<std::string>&
   }
 }
 
+void AddScenesOption(CLI::App* cmd, std::string* scenes, std::string* maps,
+                     const std::string& split) {
+  cmd->add_option("--scenes", *scenes,
+                  "scenes: an iGibson name or PNG, a ROS map_server YAML, proc:<seed>[:<size_m>], "
+                  "or a scene set (igibson, proc, auto, a scene-set YAML: its " +
+                      split + " split); default " + *scenes);
+  cmd->add_option("--maps", *maps, "older spelling: train|test (= --scenes auto), proc")
+      ->check(CLI::IsMember({"train", "test", "proc"}));
+}
+
+std::string SceneArgument(const std::string& scenes, const std::string& maps) {
+  if (maps.empty()) return scenes;
+  return maps == "proc" ? "proc" : "auto";
+}
+
 void ParsePoint(const std::string& option, const std::string& text, double* x, double* y) {
   char* end = nullptr;
   *x = std::strtod(text.c_str(), &end);
-  if (end == text.c_str() || *end != ',') throw UsageError(option + ": expected X,Y, got '" + text + "'");
+  if (end == text.c_str() || *end != ',')
+    throw UsageError(option + ": expected X,Y, got '" + text + "'");
   const char* second = end + 1;
   *y = std::strtod(second, &end);
-  if (end == second || *end != '\0') throw UsageError(option + ": expected X,Y, got '" + text + "'");
+  if (end == second || *end != '\0')
+    throw UsageError(option + ": expected X,Y, got '" + text + "'");
 }
 
 }  // namespace socnav::cli
@@ -83,8 +103,13 @@ void ParsePoint(const std::string& option, const std::string& text, double* x, d
 // (they read it when loaded, before main): waiting threads sleep instead of spinning, because a
 // spinning OpenMP thread on a shared 2-core machine (a learner thread, a build, another run)
 // slowed a 2-thread env step up to 10x in our measurements; OpenBLAS single-threaded beside
-// torch (performance-notes.md). An explicit setting in the environment is kept as it is.
-void EnsureThreadEnvironment(char** argv) {
+// torch (performance-notes.md). An explicit setting in the environment is kept as it is. The
+// re-exec costs ~20 ms, so the quick commands that step no parallel loop (help, maps, plan,
+// crowd, render-episode; sweep starts processes that do this themselves) skip it.
+void EnsureThreadEnvironment(int argc, char** argv) {
+  const std::string first = argc > 1 ? argv[1] : "--help";
+  for (const char* quick : {"--help", "-h", "maps", "plan", "crowd", "render-episode", "sweep"})
+    if (first == quick) return;
   bool changed = false;
   if (!std::getenv("OMP_WAIT_POLICY")) changed |= setenv("OMP_WAIT_POLICY", "passive", 0) == 0;
   if (!std::getenv("OPENBLAS_NUM_THREADS")) changed |= setenv("OPENBLAS_NUM_THREADS", "1", 0) == 0;
@@ -93,7 +118,7 @@ void EnsureThreadEnvironment(char** argv) {
 
 int main(int argc, char** argv) {
   using namespace socnav;
-  EnsureThreadEnvironment(argv);
+  EnsureThreadEnvironment(argc, argv);
   CLI::App app{"socnav: a batched engine for social-navigation training and evaluation"};
   app.require_subcommand(1);
   cli::Runner run;
@@ -106,12 +131,18 @@ int main(int argc, char** argv) {
   cli::AddRenderEpisodeCommand(app, &run);
   cli::AddTrainCommand(app, &run);
   cli::AddSweepCommand(app, &run);
+#ifdef SOCNAV_WITH_LEARNER
   // `sac:<checkpoint>` as a local planner (eval, rollout): the engine cannot see learner/.
   RegisterSacLocalPolicy();
+#else
+  // This build has no learner: its commands and `sac:` planners re-exec socnav-learn.
+  cli::SetLearnerArgv(argv);
+#endif
   // An unknown first word gets a suggestion rather than CLI11's generic message.
   if (argc > 1 && argv[1][0] != '-') {
     std::vector<std::string> names;
-    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) names.push_back(sub->get_name());
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+      names.push_back(sub->get_name());
     if (std::find(names.begin(), names.end(), argv[1]) == names.end()) {
       const std::string near = NearestKey(argv[1], names);
       std::fprintf(stderr, "socnav: error: unknown command '%s'%s; see socnav --help\n", argv[1],

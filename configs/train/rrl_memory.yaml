@@ -21,7 +21,8 @@ train:
   budget_minutes: 60
   mean_action_fraction: 0.25
   straight_fraction: 0.5
-  takeover_steps: 50
-  takeover: yield
+  teacher:
+    stall_steps: 50
+    mode: yield
   takeover_penalty: -10
   bc_demos: teachers

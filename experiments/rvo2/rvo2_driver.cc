@@ -11,12 +11,11 @@
 // origin): a run to measure how fast tiny differences grow (the chaos horizon).
 //
 // Built against RVO2's sources by experiments/rvo2/run.sh; no RVO2 code lives in this repo.
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -45,7 +44,8 @@ float Nudge(float x, double offset) {
 }
 
 int Usage() {
-  std::fprintf(stderr, "usage: rvo2_driver <scenario.json> --steps N --out traj.csv [--perturb EPS]\n");
+  std::fprintf(stderr,
+               "usage: rvo2_driver <scenario.json> --steps N --out traj.csv [--perturb EPS]\n");
   return 2;
 }
 
@@ -59,9 +59,12 @@ int main(int argc, char** argv) {
     const std::string arg = argv[a];
     if ((arg == "--steps" || arg == "--out" || arg == "--perturb") && a + 1 < argc) {
       const char* value = argv[++a];
-      if (arg == "--steps") steps = std::strtol(value, nullptr, 10);
-      else if (arg == "--out") out_path = value;
-      else perturb = std::strtod(value, nullptr);
+      if (arg == "--steps")
+        steps = std::strtol(value, nullptr, 10);
+      else if (arg == "--out")
+        out_path = value;
+      else
+        perturb = std::strtod(value, nullptr);
     } else if (!arg.empty() && arg[0] != '-' && scenario_path.empty()) {
       scenario_path = arg;
     } else {
@@ -105,7 +108,8 @@ int main(int argc, char** argv) {
     if (root.contains("obstacles")) {
       for (const json& poly : root.at("obstacles")) {
         std::vector<RVO::Vector2> vertices;
-        for (const json& v : poly) vertices.emplace_back(Num(v.at(0), "vertex"), Num(v.at(1), "vertex"));
+        for (const json& v : poly)
+          vertices.emplace_back(Num(v.at(0), "vertex"), Num(v.at(1), "vertex"));
         sim.addObstacle(vertices);
       }
       sim.processObstacles();
@@ -134,7 +138,8 @@ int main(int argc, char** argv) {
     for (int i = 0; i < n; ++i) {
       const RVO::Vector2 p = sim.getAgentPosition(size_t(i));
       const RVO::Vector2 v = sim.getAgentVelocity(size_t(i));
-      std::snprintf(line, sizeof line, "%ld,%d,%.9g,%.9g,%.9g,%.9g\n", step, i, p.x(), p.y(), v.x(), v.y());
+      std::snprintf(line, sizeof line, "%ld,%d,%.9g,%.9g,%.9g,%.9g\n", step, i, p.x(), p.y(), v.x(),
+                    v.y());
       csv += line;
     }
   }

@@ -32,7 +32,8 @@ OccupancyGrid MakeIndoorMap() {
   }
   for (int room = 0; room < 16; ++room) {
     if (rng.Below(4) == 0) continue;
-    const int x0 = (room % 4) * 60 + 10 + rng.Int(0, 25), y0 = (room / 4) * 60 + 10 + rng.Int(0, 25);
+    const int x0 = (room % 4) * 60 + 10 + rng.Int(0, 25),
+              y0 = (room / 4) * 60 + 10 + rng.Int(0, 25);
     const int w = rng.Int(5, 15), h = rng.Int(5, 15);
     for (int cy = y0; cy < y0 + h; ++cy)
       for (int cx = x0; cx < x0 + w; ++cx) g.set(cx, cy, Cell::kOccupied);
@@ -123,7 +124,12 @@ void BM_OrcaStep(benchmark::State& state) {
   state.counters["wall_pairs_per_env"] = double(all_pairs - agent_pairs) / double(env_steps);
 }
 // Args: pedestrians per env (plus the robot), walls on (1) or off (0: agent pairs only).
-BENCHMARK(BM_OrcaStep)->Args({5, 1})->Args({10, 1})->Args({5, 0})->Args({10, 0})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OrcaStep)
+    ->Args({5, 1})
+    ->Args({10, 1})
+    ->Args({5, 0})
+    ->Args({10, 0})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace socnav

@@ -43,8 +43,8 @@ TEST(CrowdCli, WritesTrajectories) {
   const auto dir = TempDir("crowd_good");
   const std::string scenario = WriteScenario(dir, "good.json", kGood);
   const auto out = dir / "traj.csv";
-  const auto r = RunCommand(std::string(SOCNAV_BINARY) + " crowd " + scenario + " --steps 40 --out " +
-                            out.string());
+  const auto r = RunCommand(std::string(SOCNAV_BINARY) + " crowd " + scenario +
+                            " --steps 40 --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   std::ifstream in(out);
   std::string line;
@@ -84,12 +84,16 @@ TEST(CrowdCli, MalformedScenariosAreErrors) {
       {"wrong_type", Replace(good, "\"time_step\": 0.25", "\"time_step\": \"fast\""),
        "'time_step' must be a number"},
       {"nan", Replace(good, "\"time_step\": 0.25", "\"time_step\": NaN"), "not valid JSON"},
-      {"nan_string", Replace(good, "[10, 0]}", "[\"NaN\", 0]}"), "agents[0].goal[0]' must be a number"},
+      {"nan_string", Replace(good, "[10, 0]}", "[\"NaN\", 0]}"),
+       "agents[0].goal[0]' must be a number"},
       {"huge", Replace(good, "[10, 0]}", "[1e999, 0]}"), "not valid JSON"},
-      {"one_vertex", Replace(good, "[[3, -3], [4, -2]]", "[[3, -3]]"), "obstacles[1]' has fewer than 2 vertices"},
+      {"one_vertex", Replace(good, "[[3, -3], [4, -2]]", "[[3, -3]]"),
+       "obstacles[1]' has fewer than 2 vertices"},
       {"bad_point", Replace(good, "[4, -2]]", "[4, -2, 1]]"), "obstacles[1][1]' must be a pair"},
-      {"negative", Replace(good, "\"time_step\": 0.25", "\"time_step\": -1"), "'time_step' must be > 0"},
-      {"fraction", Replace(good, "\"max_neighbors\": 10", "\"max_neighbors\": 2.5"), "whole number"},
+      {"negative", Replace(good, "\"time_step\": 0.25", "\"time_step\": -1"),
+       "'time_step' must be > 0"},
+      {"fraction", Replace(good, "\"max_neighbors\": 10", "\"max_neighbors\": 2.5"),
+       "whole number"},
       {"not_json", "{\"time_step\": ", "not valid JSON"},
   };
   for (const Case& c : cases) {
@@ -100,8 +104,9 @@ TEST(CrowdCli, MalformedScenariosAreErrors) {
     EXPECT_NE(r.output.find(path), std::string::npos) << c.name << ": " << r.output;
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.name << ": " << r.output;
   }
-  const auto r = RunCommand(std::string(SOCNAV_BINARY) + " crowd " + (dir / "absent.json").string() +
-                            " --steps 3 --out " + (dir / "x.csv").string());
+  const auto r =
+      RunCommand(std::string(SOCNAV_BINARY) + " crowd " + (dir / "absent.json").string() +
+                 " --steps 3 --out " + (dir / "x.csv").string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.csv"));
 }

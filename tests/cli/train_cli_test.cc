@@ -156,11 +156,76 @@ TEST(TrainCli, SigintCheckpointsAndResumeContinues) {
   const int64_t steps = state["env_steps"].get<int64_t>();
   EXPECT_GT(steps, 0);
   // Resume with a budget just past where it stopped.
-  const auto r = RunCommand(Small(out) + " validation.interval_steps=0 --quiet --resume "
-                            "--budget-steps " + std::to_string(steps + 200));
+  const auto r = RunCommand(Small(out) +
+                            " validation.interval_steps=0 --quiet --resume "
+                            "--budget-steps " +
+                            std::to_string(steps + 200));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find(std::to_string(steps + 200) + " env steps"), std::string::npos)
       << r.output;
+}
+
+// Starts `cmd` in the background (its output to `log`); returns its pid.
+pid_t Spawn(const std::string& cmd, const fs::path& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " > " + log.string() + " 2>&1").c_str(),
+          (char*)nullptr);
+    _exit(127);
+  }
+  return pid;
+}
+
+void WaitForFile(const fs::path& path) {
+  for (int i = 0; i < 3000; ++i) {
+    std::error_code ec;
+    if (fs::exists(path, ec) && fs::file_size(path, ec) > 0) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+// A run folder belongs to one process: a second train or eval on it refuses at once, naming the
+// holder; once the holder is killed (-9), the folder is taken over without a manual step.
+TEST(TrainCli, AFolderInUseRefusesASecondTrainOrEval) {
+  const fs::path dir = testing::TempDir("train_cli_lock");
+  const fs::path out = dir / "run";
+  const pid_t pid =
+      Spawn(Small(out) + " validation.interval_steps=0 --budget-steps 1000000", dir / "log");
+  ASSERT_GT(pid, 0);
+  WaitForFile(out / "metrics.jsonl");
+  const std::string holder = "in use by process " + std::to_string(pid) + " on host";
+  const auto second = RunCommand(Small(out) + " --quiet --budget-steps 400");
+  EXPECT_EQ(second.status, 2) << second.output;
+  EXPECT_NE(second.output.find(holder), std::string::npos) << second.output;
+  const auto resumed = RunCommand(Small(out) + " --quiet --resume --budget-steps 400");
+  EXPECT_EQ(resumed.status, 2) << resumed.output;
+  const std::string eval_cmd = kBin + " eval " + SOCNAV_SOURCE_DIR +
+                               "/configs/eval/quick.yaml --local straight --quiet --out ";
+  const auto eval = RunCommand(eval_cmd + out.string());
+  EXPECT_EQ(eval.status, 2) << eval.output;
+  EXPECT_NE(eval.output.find(holder), std::string::npos) << eval.output;
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  // The kernel dropped the dead holder's lock: the folder resumes (or starts) at once.
+  std::error_code ec;
+  const bool have = fs::exists(out / "checkpoints" / "latest", ec);
+  const auto after = RunCommand(Small(out) + " validation.interval_steps=0 --quiet" +
+                                (have ? " --resume" : "") + " --budget-steps 1200");
+  EXPECT_EQ(after.status, 0) << after.output;
+
+  // The same for an evaluation holding its folder.
+  const fs::path eval_out = dir / "eval";
+  const pid_t epid =
+      Spawn(eval_cmd + eval_out.string() + " eval.episodes=400 eval.num_envs=2", dir / "eval.log");
+  WaitForFile(eval_out / "episodes.partial.jsonl");
+  const auto eval2 =
+      RunCommand(eval_cmd + eval_out.string() + " eval.episodes=400 eval.num_envs=2");
+  EXPECT_EQ(eval2.status, 2) << eval2.output;
+  EXPECT_NE(eval2.output.find("in use by process " + std::to_string(epid)), std::string::npos)
+      << eval2.output;
+  kill(epid, SIGKILL);
+  waitpid(epid, &status, 0);
 }
 
 }  // namespace

@@ -8,7 +8,8 @@ namespace {
 struct Inner {
   double speed = 0.5;
   int count = 3;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v.Field("speed", speed, Range{0.0, 2.0});
     v.Field("count", count, Range{1, 10});
   }
@@ -18,7 +19,8 @@ struct Outer {
   std::string mode = "coop";
   std::vector<int> peds = {3, 4};
   bool verbose = false;
-  template <class V> void Visit(V& v) {
+  template <class V>
+  void Visit(V& v) {
     v.Field("robot", robot);
     v.Field("mode", mode, OneOf{{"coop", "uncoop", "mixed"}});
     v.Field("peds", peds, Range{0, 100});

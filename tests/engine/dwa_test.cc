@@ -295,8 +295,29 @@ TEST(Dwa, DeterministicAndIndependentOfThreadCount) {
 
 TEST(Dwa, LocalPolicyFactory) {
   const WorldConfig c = RolloutConfig(0, 1);
-  const auto policy = MakeLocalPolicy("dwa", c, 1);
+  const auto policy = MakeLocalPolicy("dwa", c, DwaConfig{}, 1);
   EXPECT_EQ(policy->name(), "dwa");
+}
+
+// Every name that contains "dwa" reads the run's `dwa:` section, the recoveries around it too.
+TEST(Dwa, TheFactoryHonoursTheDwaSectionInsideRecoveries) {
+  const WorldConfig c = RolloutConfig(0, 1);
+  auto first_actions = [&](const std::string& spec, const DwaConfig& dwa) {
+    BatchEnv env(c, 4, kMaps);
+    env.Reset();
+    MakeLocalPolicy(spec, c, dwa, 1)->Act(env, 0);
+    return std::vector<float>(env.actions(), env.actions() + 8);
+  };
+  DwaConfig slow;
+  slow.max_speed_mps = 0.05;
+  for (const std::string spec : {"dwa", "yield:dwa", "aside:dwa"}) {
+    const std::vector<float> normal = first_actions(spec, DwaConfig{}),
+                             capped = first_actions(spec, slow);
+    EXPECT_NE(normal, capped) << spec;
+    for (int e = 0; e < 4; ++e) {
+      EXPECT_LE(std::abs(capped[2 * size_t(e)]), 0.05 / c.robot.max_speed_mps + 1e-6) << spec;
+    }
+  }
 }
 
 // Episodes on a generated plan without pedestrians, following the episode's waypoints.
@@ -306,7 +327,7 @@ TEST(Dwa, RolloutsOnAGeneratedPlanMostlySucceed) {
   BatchEnv env(c, kEpisodes, kMaps);
   env.set_auto_reset(false);
   env.Reset();
-  const auto policy = MakeLocalPolicy("dwa", c, 1);
+  const auto policy = MakeLocalPolicy("dwa", c, DwaConfig{}, 1);
   int ended = 0, success = 0, contacts = 0;
   for (int t = 0; ended < kEpisodes && t < c.episode.max_steps + 5; ++t) {
     policy->Act(env, t);

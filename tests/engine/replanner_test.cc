@@ -195,7 +195,8 @@ TEST(Replanner, StalePlansAreDroppedAfterAReset) {
   ASSERT_GE(target, 0);
   // A new episode in that slot before the plan is taken: it must not land on the new episode.
   env.ResetEnv(target, env.ScheduledKey(target));
-  std::vector<Waypoint> fresh(env.waypoints(target), env.waypoints(target) + env.num_waypoints(target));
+  std::vector<Waypoint> fresh(env.waypoints(target),
+                              env.waypoints(target) + env.num_waypoints(target));
   const int64_t stale = replanner.counters().stale;
   replanner.Drain();
   replanner.Update(env);

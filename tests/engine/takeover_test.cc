@@ -2,14 +2,14 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
-
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <vector>
 
 #include "core/error.h"
+#include "engine/dwa.h"
 #include "engine/policies.h"
 #include "envs/robot.h"
 
@@ -55,7 +55,7 @@ TEST(TakeoverTest, ParsesModesAndRefusesOthers) {
 TakeoverConfig YieldConfig() {
   TakeoverConfig c;
   c.stall_steps = 20;
-  c.mode = TakeoverMode::kYield;
+  c.mode = "yield";
   return c;
 }
 
@@ -128,7 +128,7 @@ TEST(TakeoverTest, AsideStepsOutOfThePedestriansWayOrBacksWhereThereIsNoRoom) {
   for (const bool corridor : {false, true}) {
     const PlanningMap map = Room(corridor);
     TakeoverConfig c = YieldConfig();
-    c.mode = TakeoverMode::kAside;
+    c.mode = "aside";
     Takeover t(c, 1);
     RobotState r;
     r.x = 1.0;
@@ -185,7 +185,7 @@ TEST(TakeoverTest, YieldHandsBackAfterItsStepLimit) {
 }
 
 TEST(TakeoverTest, StallsWithoutAPedestrianNearGoToStraightUntilTheEpisodeEnds) {
-  for (TakeoverMode mode : {TakeoverMode::kStraight, TakeoverMode::kYield}) {
+  for (const std::string mode : {"straight", "yield"}) {
     TakeoverConfig c = YieldConfig();
     c.mode = mode;
     Takeover t(c, 2);
@@ -197,7 +197,7 @@ TEST(TakeoverTest, StallsWithoutAPedestrianNearGoToStraightUntilTheEpisodeEnds) 
     EXPECT_FALSE(t.driving(1));
     // Slot 0 stalls with its nearest pedestrian 3 m off: `straight` in both modes (and with
     // one 0.5 m off in the straight mode).
-    Stall(t, r, mode == TakeoverMode::kYield ? 3.0 : 0.5, c.stall_steps);
+    Stall(t, r, mode == "yield" ? 3.0 : 0.5, c.stall_steps);
     ASSERT_TRUE(t.driving(0));
     EXPECT_EQ(t.takeovers(), 1);
     EXPECT_EQ(t.yields(), 0);
@@ -259,7 +259,7 @@ TEST(YieldRecoveryTest, BacksOnlyRobotsStalledNearAPedestrian) {
   env.Reset();
   TakeoverConfig tc;
   tc.stall_steps = 50;
-  tc.mode = TakeoverMode::kYield;
+  tc.mode = "yield";
   tc.straight_fallback = false;
   auto policy = MakeYieldRecovery(std::make_unique<DriveThenStop>(), tc);
   EXPECT_EQ(policy->name(), "yield:drive-then-stop");
@@ -294,18 +294,19 @@ TEST(YieldRecoveryTest, BacksOnlyRobotsStalledNearAPedestrian) {
   EXPECT_GT(backed, 0);
   EXPECT_GT(left_alone_far, 0);
   // By name, around any planner.
-  EXPECT_EQ(MakeLocalPolicy("yield:straight", c, 0)->name(), "yield:straight");
-  EXPECT_EQ(MakeLocalPolicy("aside:straight", c, 0)->name(), "aside:straight");
+  EXPECT_EQ(MakeLocalPolicy("yield:straight", c, DwaConfig{}, 0)->name(), "yield:straight");
+  EXPECT_EQ(MakeLocalPolicy("aside:straight", c, DwaConfig{}, 0)->name(), "aside:straight");
   // The aside yield's scene is the nearest pedestrian's, on the env's own map.
   for (int e = 0; e < kEnvs; ++e) {
     const YieldScene scene = YieldSceneOf(env, e);
     const RobotState& r = env.robot(e);
     ASSERT_EQ(scene.map, &env.map_of(e));
-    EXPECT_NEAR(std::hypot(r.x - scene.ped_x, r.y - scene.ped_y),
-                env.NearestPedestrianDistance(e), 1e-4);
+    EXPECT_NEAR(std::hypot(r.x - scene.ped_x, r.y - scene.ped_y), env.NearestPedestrianDistance(e),
+                1e-4);
   }
-  EXPECT_THROW(MakeLocalPolicy("yield:nope", c, 0), UsageError);
-  std::printf("yield recovery: %d of %d robots backed, %d left alone\n", backed, kEnvs, left_alone_far);
+  EXPECT_THROW(MakeLocalPolicy("yield:nope", c, DwaConfig{}, 0), UsageError);
+  std::printf("yield recovery: %d of %d robots backed, %d left alone\n", backed, kEnvs,
+              left_alone_far);
 }
 
 }  // namespace

@@ -151,8 +151,8 @@ void CheckPedestrianMemory(bool in_slots) {
   const int memory_at = in_slots ? kObsPedOffset : kVectorObsSize;
   a.Reset();
   b.Reset();
-  std::vector<int> age(num_envs, n + 1);        // steps since the pedestrian was visible
-  std::vector<float> seen_at(num_envs, 0.f);    // its distance slot then
+  std::vector<int> age(num_envs, n + 1);      // steps since the pedestrian was visible
+  std::vector<float> seen_at(num_envs, 0.f);  // its distance slot then
   int remembered = 0, forgotten = 0;
   for (int t = 0; t < 300; ++t) {
     for (int e = 0; e < num_envs; ++e) {

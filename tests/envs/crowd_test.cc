@@ -17,7 +17,8 @@ struct CrowdFixture : ::testing::Test {
   ObstacleSetTable table;
   AStarPlanner planner;
   void SetUp() override {
-    table.Add(std::make_shared<ObstacleSet>(BuildObstacleSetFromGrid(map.grid, OrcaObstacleReach(orca))));
+    table.Add(
+        std::make_shared<ObstacleSet>(BuildObstacleSetFromGrid(map.grid, OrcaObstacleReach(orca))));
   }
   // A free cell centre of the largest component, for the robot.
   void RobotCell(double* x, double* y) {
@@ -33,9 +34,12 @@ struct CrowdFixture : ::testing::Test {
   void SpawnOne() {
     double rx, ry;
     RobotCell(&rx, &ry);
-    SpawnCrowd(map, ped_map, crowd, orca, 0, 1, false, rx, ry, one_rng, planner, one_state, one_paths);
+    SpawnCrowd(map, ped_map, crowd, orca, 0, 1, false, rx, ry, one_rng, planner, one_state,
+               one_paths);
   }
-  void UpdateOne() { UpdatePedestrians(ped_map, crowd, orca, 0, one_rng, planner, one_state, one_paths); }
+  void UpdateOne() {
+    UpdatePedestrians(ped_map, crowd, orca, 0, one_rng, planner, one_state, one_paths);
+  }
 };
 
 TEST_F(CrowdFixture, SpawnPlacesPedestriansOnFreeCellsAwayFromTheRobot) {
@@ -44,7 +48,8 @@ TEST_F(CrowdFixture, SpawnPlacesPedestriansOnFreeCellsAwayFromTheRobot) {
   double rx, ry;
   RobotCell(&rx, &ry);
   Rng rng(3);
-  SpawnCrowd(map, ped_map, crowd, orca, 0, 6, /*cooperative=*/true, rx, ry, rng, planner, state, paths);
+  SpawnCrowd(map, ped_map, crowd, orca, 0, 6, /*cooperative=*/true, rx, ry, rng, planner, state,
+             paths);
   EXPECT_TRUE(state.active[0]);
   EXPECT_TRUE(state.external[0]);
   for (int i = 1; i <= 6; ++i) {

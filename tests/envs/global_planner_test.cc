@@ -115,9 +115,9 @@ TEST(GlobalPlanner, LethalDiscAndRestore) {
     req.AddPed(2.05f, 4.05f, 0, -0.4f);
     const CostGrid& c = planner.BuildCostmap(req);
     const float* first = c.cost.data();
-    EXPECT_FALSE(c.Passable(50, 30));                       // the pedestrian's cell
-    EXPECT_FALSE(c.Passable(54, 30));                       // 0.4 m away: inside
-    EXPECT_TRUE(c.Passable(45, 30));                        // 0.5 m behind: outside
+    EXPECT_FALSE(c.Passable(50, 30));  // the pedestrian's cell
+    EXPECT_FALSE(c.Passable(54, 30));  // 0.4 m away: inside
+    EXPECT_TRUE(c.Passable(45, 30));   // 0.5 m behind: outside
     EXPECT_FALSE(c.Passable(20, 40));
     if (kind == GlobalPlannerKind::kAStar) {
       EXPECT_EQ(c.cost[30 * 100 + 56], 1.0f);  // no Gaussian
@@ -151,8 +151,8 @@ TEST(GlobalPlanner, PppDetoursAroundOncomingPedestrian) {
   ASSERT_TRUE(p.found);
   const double da = MinDistance(req.robot_x, req.robot_y, a.waypoints, px, py);
   const double dp = MinDistance(req.robot_x, req.robot_y, p.waypoints, px, py);
-  EXPECT_LT(da, 0.6);   // A* keeps the straight line past the disc
-  EXPECT_GT(dp, 0.7);   // PPP gives it room
+  EXPECT_LT(da, 0.6);  // A* keeps the straight line past the disc
+  EXPECT_GT(dp, 0.7);  // PPP gives it room
   EXPECT_GT(p.path_length_m, a.path_length_m);
   // The goal stays the true goal; waypoints every 0.5 m.
   ASSERT_FALSE(p.waypoints.empty());
@@ -160,7 +160,8 @@ TEST(GlobalPlanner, PppDetoursAroundOncomingPedestrian) {
   EXPECT_EQ(p.waypoints.back().y, req.goal.y);
   for (size_t k = 1; k < p.waypoints.size(); ++k)
     EXPECT_LE(std::hypot(p.waypoints[k].x - p.waypoints[k - 1].x,
-                         p.waypoints[k].y - p.waypoints[k - 1].y), 0.5 + 1e-9);
+                         p.waypoints[k].y - p.waypoints[k - 1].y),
+              0.5 + 1e-9);
   EXPECT_EQ(p.fallback, PlanFallback::kNone);
 }
 
@@ -192,7 +193,7 @@ TEST(GlobalPlanner, FallbackNoPath) {
   GlobalPlanRequest req = Request(map, 2.05, 3.05, 8.05, 3.05);
   GlobalPlanResult out;
   ppp.Plan(req, &out);
-  EXPECT_TRUE(out.found);  // through the gap
+  EXPECT_TRUE(out.found);          // through the gap
   req.AddPed(5.05f, 3.05f, 0, 0);  // standing in the gap
   ppp.Plan(req, &out);
   EXPECT_FALSE(out.found);

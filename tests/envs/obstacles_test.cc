@@ -84,7 +84,8 @@ TEST(TraceGridOutlines, SeparatesFreeFromOccupied) {
       for (int cx = 0; cx < g.width(); ++cx) {
         const double x = g.CellCenterX(cx), y = g.CellCenterY(cy);
         if (g.IsFree(cx, cy)) {
-          ASSERT_EQ(TotalWinding(polys, x, y), -1) << "free cell " << cx << "," << cy << " seed " << seed;
+          ASSERT_EQ(TotalWinding(polys, x, y), -1)
+              << "free cell " << cx << "," << cy << " seed " << seed;
         } else {
           bool deep = true;
           for (int dy = -1; dy <= 1; ++dy)

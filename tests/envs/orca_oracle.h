@@ -32,7 +32,9 @@ inline float abs(const Vector2& v) { return std::sqrt(v * v); }
 inline float det(const Vector2& a, const Vector2& b) { return a.x * b.y - a.y * b.x; }
 inline Vector2 normalize(const Vector2& v) { return v / abs(v); }
 inline float sqr(float a) { return a * a; }
-inline float leftOf(const Vector2& a, const Vector2& b, const Vector2& c) { return det(a - c, b - a); }
+inline float leftOf(const Vector2& a, const Vector2& b, const Vector2& c) {
+  return det(a - c, b - a);
+}
 inline float distSqPointLineSegment(const Vector2& a, const Vector2& b, const Vector2& c) {
   const float r = ((c - a) * (b - a)) / absSq(b - a);
   if (r < 0.0f) return absSq(c - a);
@@ -68,27 +70,37 @@ inline bool LinearProgram1(const std::vector<Line>& lines, size_t line_no, float
       continue;
     }
     const float t = num / den;
-    if (den >= 0.0f) t_right = std::min(t_right, t);
-    else t_left = std::max(t_left, t);
+    if (den >= 0.0f)
+      t_right = std::min(t_right, t);
+    else
+      t_left = std::max(t_left, t);
     if (t_left > t_right) return false;
   }
   if (direction_opt) {
-    if (opt * lines[line_no].direction > 0.0f) result = lines[line_no].point + t_right * lines[line_no].direction;
-    else result = lines[line_no].point + t_left * lines[line_no].direction;
+    if (opt * lines[line_no].direction > 0.0f)
+      result = lines[line_no].point + t_right * lines[line_no].direction;
+    else
+      result = lines[line_no].point + t_left * lines[line_no].direction;
   } else {
     const float t = lines[line_no].direction * (opt - lines[line_no].point);
-    if (t < t_left) result = lines[line_no].point + t_left * lines[line_no].direction;
-    else if (t > t_right) result = lines[line_no].point + t_right * lines[line_no].direction;
-    else result = lines[line_no].point + t * lines[line_no].direction;
+    if (t < t_left)
+      result = lines[line_no].point + t_left * lines[line_no].direction;
+    else if (t > t_right)
+      result = lines[line_no].point + t_right * lines[line_no].direction;
+    else
+      result = lines[line_no].point + t * lines[line_no].direction;
   }
   return true;
 }
 
 inline size_t LinearProgram2(const std::vector<Line>& lines, float radius, const Vector2& opt,
                              bool direction_opt, Vector2& result) {
-  if (direction_opt) result = opt * radius;
-  else if (absSq(opt) > sqr(radius)) result = normalize(opt) * radius;
-  else result = opt;
+  if (direction_opt)
+    result = opt * radius;
+  else if (absSq(opt) > sqr(radius))
+    result = normalize(opt) * radius;
+  else
+    result = opt;
   for (size_t i = 0; i < lines.size(); ++i) {
     if (det(lines[i].direction, lines[i].point - result) > 0.0f) {
       const Vector2 temp = result;
@@ -114,8 +126,9 @@ inline void LinearProgram3(const std::vector<Line>& lines, size_t num_obst, size
           if (lines[i].direction * lines[j].direction > 0.0f) continue;
           line.point = 0.5f * (lines[i].point + lines[j].point);
         } else {
-          line.point = lines[i].point +
-                       (det(lines[j].direction, lines[i].point - lines[j].point) / d) * lines[i].direction;
+          line.point =
+              lines[i].point +
+              (det(lines[j].direction, lines[i].point - lines[j].point) / d) * lines[i].direction;
         }
         line.direction = normalize(lines[j].direction - lines[i].direction);
         proj.push_back(line);
@@ -266,24 +279,30 @@ class Simulator {
         if (!obstacle1->convex) continue;
         obstacle2 = obstacle1;
         const float leg1 = std::sqrt(dist_sq1 - radius_sq);
-        left_leg = Vector2(rel1.x * leg1 - rel1.y * radius, rel1.x * radius + rel1.y * leg1) / dist_sq1;
-        right_leg = Vector2(rel1.x * leg1 + rel1.y * radius, -rel1.x * radius + rel1.y * leg1) / dist_sq1;
+        left_leg =
+            Vector2(rel1.x * leg1 - rel1.y * radius, rel1.x * radius + rel1.y * leg1) / dist_sq1;
+        right_leg =
+            Vector2(rel1.x * leg1 + rel1.y * radius, -rel1.x * radius + rel1.y * leg1) / dist_sq1;
       } else if (s > 1.0f && dist_sq_line <= radius_sq) {
         if (!obstacle2->convex) continue;
         obstacle1 = obstacle2;
         const float leg2 = std::sqrt(dist_sq2 - radius_sq);
-        left_leg = Vector2(rel2.x * leg2 - rel2.y * radius, rel2.x * radius + rel2.y * leg2) / dist_sq2;
-        right_leg = Vector2(rel2.x * leg2 + rel2.y * radius, -rel2.x * radius + rel2.y * leg2) / dist_sq2;
+        left_leg =
+            Vector2(rel2.x * leg2 - rel2.y * radius, rel2.x * radius + rel2.y * leg2) / dist_sq2;
+        right_leg =
+            Vector2(rel2.x * leg2 + rel2.y * radius, -rel2.x * radius + rel2.y * leg2) / dist_sq2;
       } else {
         if (obstacle1->convex) {
           const float leg1 = std::sqrt(dist_sq1 - radius_sq);
-          left_leg = Vector2(rel1.x * leg1 - rel1.y * radius, rel1.x * radius + rel1.y * leg1) / dist_sq1;
+          left_leg =
+              Vector2(rel1.x * leg1 - rel1.y * radius, rel1.x * radius + rel1.y * leg1) / dist_sq1;
         } else {
           left_leg = -obstacle1->unit_dir;
         }
         if (obstacle2->convex) {
           const float leg2 = std::sqrt(dist_sq2 - radius_sq);
-          right_leg = Vector2(rel2.x * leg2 + rel2.y * radius, -rel2.x * radius + rel2.y * leg2) / dist_sq2;
+          right_leg =
+              Vector2(rel2.x * leg2 + rel2.y * radius, -rel2.x * radius + rel2.y * leg2) / dist_sq2;
         } else {
           right_leg = obstacle1->unit_dir;
         }
@@ -301,10 +320,13 @@ class Simulator {
       const Vector2 left_cutoff = inv_th_obst * (obstacle1->point - position);
       const Vector2 right_cutoff = inv_th_obst * (obstacle2->point - position);
       const Vector2 cutoff_vec = right_cutoff - left_cutoff;
-      const float t = obstacle1 == obstacle2 ? 0.5f : ((velocity - left_cutoff) * cutoff_vec) / absSq(cutoff_vec);
+      const float t = obstacle1 == obstacle2
+                          ? 0.5f
+                          : ((velocity - left_cutoff) * cutoff_vec) / absSq(cutoff_vec);
       const float t_left = (velocity - left_cutoff) * left_leg;
       const float t_right = (velocity - right_cutoff) * right_leg;
-      if ((t < 0.0f && t_left < 0.0f) || (obstacle1 == obstacle2 && t_left < 0.0f && t_right < 0.0f)) {
+      if ((t < 0.0f && t_left < 0.0f) ||
+          (obstacle1 == obstacle2 && t_left < 0.0f && t_right < 0.0f)) {
         const Vector2 w = normalize(velocity - left_cutoff);
         line.direction = Vector2(w.y, -w.x);
         line.point = left_cutoff + radius * inv_th_obst * w;
@@ -319,22 +341,28 @@ class Simulator {
       }
       const float inf = std::numeric_limits<float>::infinity();
       const float d_cut = (t < 0.0f || t > 1.0f || obstacle1 == obstacle2)
-                              ? inf : absSq(velocity - (left_cutoff + t * cutoff_vec));
-      const float d_left = t_left < 0.0f ? inf : absSq(velocity - (left_cutoff + t_left * left_leg));
-      const float d_right = t_right < 0.0f ? inf : absSq(velocity - (right_cutoff + t_right * right_leg));
+                              ? inf
+                              : absSq(velocity - (left_cutoff + t * cutoff_vec));
+      const float d_left =
+          t_left < 0.0f ? inf : absSq(velocity - (left_cutoff + t_left * left_leg));
+      const float d_right =
+          t_right < 0.0f ? inf : absSq(velocity - (right_cutoff + t_right * right_leg));
       if (d_cut <= d_left && d_cut <= d_right) {
         line.direction = -obstacle1->unit_dir;
-        line.point = left_cutoff + radius * inv_th_obst * Vector2(-line.direction.y, line.direction.x);
+        line.point =
+            left_cutoff + radius * inv_th_obst * Vector2(-line.direction.y, line.direction.x);
         lines.push_back(line);
       } else if (d_left <= d_right) {
         if (left_foreign) continue;
         line.direction = left_leg;
-        line.point = left_cutoff + radius * inv_th_obst * Vector2(-line.direction.y, line.direction.x);
+        line.point =
+            left_cutoff + radius * inv_th_obst * Vector2(-line.direction.y, line.direction.x);
         lines.push_back(line);
       } else {
         if (right_foreign) continue;
         line.direction = -right_leg;
-        line.point = right_cutoff + radius * inv_th_obst * Vector2(-line.direction.y, line.direction.x);
+        line.point =
+            right_cutoff + radius * inv_th_obst * Vector2(-line.direction.y, line.direction.x);
         lines.push_back(line);
       }
     }
@@ -361,9 +389,13 @@ class Simulator {
         } else {
           const float leg = std::sqrt(dist_sq - comb_sq);
           if (det(rel_pos, w) > 0.0f) {
-            line.direction = Vector2(rel_pos.x * leg - rel_pos.y * comb, rel_pos.x * comb + rel_pos.y * leg) / dist_sq;
+            line.direction =
+                Vector2(rel_pos.x * leg - rel_pos.y * comb, rel_pos.x * comb + rel_pos.y * leg) /
+                dist_sq;
           } else {
-            line.direction = -Vector2(rel_pos.x * leg + rel_pos.y * comb, -rel_pos.x * comb + rel_pos.y * leg) / dist_sq;
+            line.direction =
+                -Vector2(rel_pos.x * leg + rel_pos.y * comb, -rel_pos.x * comb + rel_pos.y * leg) /
+                dist_sq;
           }
           u = (rel_vel * line.direction) * line.direction - rel_vel;
         }
@@ -401,7 +433,8 @@ inline OccupancyGrid MakeTestRooms(uint64_t seed, bool with_diagonal = true) {
   Rng rng(seed, 31);
   for (int cy = 0; cy < g.height(); ++cy)
     for (int cx = 0; cx < g.width(); ++cx)
-      if (cx < 3 || cy < 3 || cx >= g.width() - 3 || cy >= g.height() - 3) g.set(cx, cy, Cell::kOccupied);
+      if (cx < 3 || cy < 3 || cx >= g.width() - 3 || cy >= g.height() - 3)
+        g.set(cx, cy, Cell::kOccupied);
   for (int b = 0; b < 6; ++b) {
     const int w = rng.Int(4, 16), h = rng.Int(4, 16);
     const int x0 = rng.Int(10, g.width() - 10 - w), y0 = rng.Int(10, g.height() - 10 - h);

@@ -120,7 +120,8 @@ TEST(Orca, KernelEqualsOracle) {
   cfg.max_neighbors = 6;  // fewer than the agents, so the k-nearest cut matters
   ObstacleSetTable table;
   const float reach = OrcaObstacleReach(cfg);
-  table.Add(std::make_shared<ObstacleSet>(BuildObstacleSetFromGrid(oracle::MakeTestRooms(11), reach)));
+  table.Add(
+      std::make_shared<ObstacleSet>(BuildObstacleSetFromGrid(oracle::MakeTestRooms(11), reach)));
   table.Add(std::make_shared<ObstacleSet>(BuildObstacleSet(ExplicitObstacles(), reach)));
   for (int num_envs : {1, 3}) {
     CrowdState crowd(num_envs, 12);
@@ -241,8 +242,9 @@ TEST(Orca, AntipodalCircleOf20) {
     for (int i = 0; i < n; ++i) {
       all = all && std::hypot(crowd.px[i] - gx[i], crowd.py[i] - gy[i]) < 0.01;
       for (int j = i + 1; j < n; ++j)
-        min_gap = std::min(min_gap, std::hypot(crowd.px[i] - crowd.px[j], crowd.py[i] - crowd.py[j]) -
-                                        double(crowd.radius[i] + crowd.radius[j]));
+        min_gap =
+            std::min(min_gap, std::hypot(crowd.px[i] - crowd.px[j], crowd.py[i] - crowd.py[j]) -
+                                  double(crowd.radius[i] + crowd.radius[j]));
     }
     if (all) arrived_step = step;
   }
@@ -273,7 +275,8 @@ TEST(Orca, AgentsNeverCrossObstacles) {
       float x, y;
       RandomFreePoint(*table.Get(e), polys[e], rng, 0.55, &x, &y);
       crowd.SetAgent(cfg, e, i, x, y);
-      RandomFreePoint(*table.Get(e), polys[e], rng, 0.55, &gx[crowd.Slot(e, i)], &gy[crowd.Slot(e, i)]);
+      RandomFreePoint(*table.Get(e), polys[e], rng, 0.55, &gx[crowd.Slot(e, i)],
+                      &gy[crowd.Slot(e, i)]);
     }
   }
   double min_clearance = 1e9;
@@ -298,9 +301,11 @@ TEST(Orca, AgentsNeverCrossObstacles) {
         for (int k = 0; k < set.num_segments(); ++k) {
           const auto& a = set.vertices[k];
           const auto& b = set.vertices[a.next];
-          ASSERT_FALSE(SegmentsIntersect(old_x[s], old_y[s], crowd.px[s], crowd.py[s], a.x, a.y, b.x, b.y))
+          ASSERT_FALSE(
+              SegmentsIntersect(old_x[s], old_y[s], crowd.px[s], crowd.py[s], a.x, a.y, b.x, b.y))
               << "env " << e << " agent " << i << " step " << step << " crosses segment " << k;
-          min_clearance = std::min(min_clearance, DistToSegment(a.x, a.y, b.x, b.y, crowd.px[s], crowd.py[s]));
+          min_clearance =
+              std::min(min_clearance, DistToSegment(a.x, a.y, b.x, b.y, crowd.px[s], crowd.py[s]));
         }
         ASSERT_EQ(TotalWinding(polys[e], crowd.px[s], crowd.py[s]), -1);
       }
@@ -392,7 +397,8 @@ TEST(Orca, RevertIntoWallsKeepsAgentsInFreeCells) {
 
 // Config round trip: the protocol defaults and the Visit list.
 TEST(Orca, ConfigDefaults) {
-  const OrcaConfig c = ConfigFromYaml<OrcaConfig>(YAML::Load("max_neighbors: 4\nrevert_into_walls: true"));
+  const OrcaConfig c =
+      ConfigFromYaml<OrcaConfig>(YAML::Load("max_neighbors: 4\nrevert_into_walls: true"));
   EXPECT_EQ(c.max_neighbors, 4);
   EXPECT_TRUE(c.revert_into_walls);
   EXPECT_TRUE(c.wall_segments);

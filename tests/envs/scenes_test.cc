@@ -43,7 +43,8 @@ TEST(SceneSet, BadFilesGiveClearErrors) {
   EXPECT_NE(ErrorFor("splits: {train: [a]}").find("missing field 'name'"), std::string::npos);
   EXPECT_NE(ErrorFor("name: x").find("missing field 'splits'"), std::string::npos);
   EXPECT_NE(ErrorFor("name: x\nsplits: {dev: [a]}").find("split 'dev'"), std::string::npos);
-  EXPECT_NE(ErrorFor("name: x\nsplit: {train: [a]}").find("did you mean 'splits'"), std::string::npos);
+  EXPECT_NE(ErrorFor("name: x\nsplit: {train: [a]}").find("did you mean 'splits'"),
+            std::string::npos);
   EXPECT_NE(ErrorFor("name: x\nsplits: {train: a}").find("must be a list"), std::string::npos);
   EXPECT_NE(ErrorFor("name: [").find("invalid YAML"), std::string::npos);
   EXPECT_THROW(ResolveSceneSetPath("no_such_set"), InputError);

@@ -1,19 +1,19 @@
 #include "learner/replay.h"
 
-#include <hdf5.h>
-
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
-#include <fstream>
 #include <vector>
 
 #include "core/error.h"
 #include "core/rng.h"
+#include "engine/policies.h"
 #include "tests/test_util.h"
 
 namespace socnav {
@@ -291,6 +291,43 @@ TEST(ReplayTest, SaveLoadSamplesTheSameAndRefusesBadFiles) {
   std::filesystem::resize_file(dir / "r.h5", 100);
   EXPECT_THROW(b.Load(dir / "r.h5"), InputError);
   std::filesystem::remove_all(dir);
+}
+
+// ClassifyTransitions against the observation: a collision step is a collision; else "near" is
+// a visible pedestrian (the first slot's flag +1) within replay.near_ped_m, read from the
+// encoded distance of the observation after the step (the final one where the episode ended).
+TEST(ClassifyTransitions, AgreesWithTheObservationsPedestrianSlot) {
+  WorldConfig w;
+  w.env.threads = 1;
+  w.env.seed = 11;
+  w.crowd.peds_min = w.crowd.peds_max = 6;
+  w.episode.max_steps = 80;
+  ReplayConfig rc;
+  rc.near_ped_m = 1.5;
+  BatchEnv env(w, 16, {"proc:3:12"});
+  env.Reset();
+  std::vector<uint8_t> kinds(16);
+  int counts[3] = {0, 0, 0};
+  for (int t = 0; t < 300; ++t) {
+    ActTrivial(TrivialPolicy::kStraight, env, 1, t);
+    env.Step();
+    ClassifyTransitions(env, rc, kinds.data());
+    for (int e = 0; e < 16; ++e) {
+      ++counts[kinds[e]];
+      if (env.info()[e] & kInfoPedCollision) {
+        EXPECT_EQ(kinds[e], kKindCollision);
+        continue;
+      }
+      const bool ended = env.terminated()[e] || env.truncated()[e];
+      const float* v = (ended ? env.final_vector_obs() : env.vector_obs()) + e * env.vector_size();
+      const double d = (double(v[kObsPedOffset]) + 1.0) * 0.5 * w.sensor.ped_dist_scale_m;
+      if (std::abs(d - rc.near_ped_m) < 1e-3) continue;  // the float encoding's rounding
+      const bool near = v[kObsPedOffset + 3] >= 1.0f && d <= rc.near_ped_m;
+      EXPECT_EQ(kinds[e], near ? kKindNearPed : kKindOther) << "step " << t << " env " << e;
+    }
+  }
+  EXPECT_GT(counts[kKindNearPed], 0);
+  EXPECT_GT(counts[kKindOther], 0);
 }
 
 }  // namespace

@@ -172,9 +172,8 @@ TEST(SacTest, SquashedGaussianLogProbMatchesNumericDensity) {
   for (int i = 0; i < k; ++i) {
     for (int j = 0; j < k; ++j) {
       const double a0 = -1 + (i + 0.5) * 2.0 / k, a1 = -1 + (j + 0.5) * 2.0 / k;
-      const float eps[2] = {
-          float((std::atanh(a0) - mean[0]) / std::exp(double(log_std[0]))),
-          float((std::atanh(a1) - mean[1]) / std::exp(double(log_std[1])))};
+      const float eps[2] = {float((std::atanh(a0) - mean[0]) / std::exp(double(log_std[0]))),
+                            float((std::atanh(a1) - mean[1]) / std::exp(double(log_std[1])))};
       float a[2];
       total += std::exp(SquashedGaussianSample(mean, log_std, eps, 2, a)) * (2.0 / k) * (2.0 / k);
     }
@@ -337,8 +336,10 @@ TEST(SacTest, MeanRowsActWithTheMeanAndLeaveTheOtherRowsAlone) {
   policy->Act(batch.obs(), 8, false, mixed.data(), /*mean_rows=*/3);
   for (int i = 0; i < 16; ++i) {
     const int row = i / 2;
-    if (row < 5) EXPECT_EQ(mixed[size_t(i)], sampled[size_t(i)]) << i;
-    else EXPECT_EQ(mixed[size_t(i)], mean[size_t(i)]) << i;
+    if (row < 5)
+      EXPECT_EQ(mixed[size_t(i)], sampled[size_t(i)]) << i;
+    else
+      EXPECT_EQ(mixed[size_t(i)], mean[size_t(i)]) << i;
   }
   EXPECT_NE(std::vector<float>(sampled.begin() + 10, sampled.end()),
             std::vector<float>(mean.begin() + 10, mean.end()));
@@ -397,8 +398,8 @@ TEST(SacTest, TerminalTransitionsDoNotBootstrap) {
   const float v[3] = {0.1f, 0.2f, 0.3f}, a[2] = {0.5f, -0.5f}, r = 1.f;
   const uint8_t zero = 0;
   replay.Start({nullptr, nullptr, v});
-  for (int i = 0; i < 40; ++i) replay.Add(a, &r, &zero, &zero, {nullptr, nullptr, v},
-                                          {nullptr, nullptr, v}, nullptr);
+  for (int i = 0; i < 40; ++i)
+    replay.Add(a, &r, &zero, &zero, {nullptr, nullptr, v}, {nullptr, nullptr, v}, nullptr);
   ReplayBatch batch;
   replay.Sample(16, &batch);
   SacConfig c = SmallConfig();
@@ -468,9 +469,10 @@ TEST(SacTest, BehaviourCloningFollowsOnlyDemonstrationsTheCriticRatesHigher) {
   const auto [cloned, cloned_pulled] = TrainOnDemonstrations(1.0, good, updates);
   const auto [strong, strong_pulled] = TrainOnDemonstrations(10.0, good, updates);
   const auto [filtered, bad_pulled] = TrainOnDemonstrations(10.0, bad, updates);
-  std::printf("distance to the best action after %d updates: plain %.3f, cloned %.3f (pulled "
-              "%.3f), x10 %.3f (pulled %.3f), bad demonstrations x10 %.3f (pulled %.3f)\n",
-              updates, plain, cloned, cloned_pulled, strong, strong_pulled, filtered, bad_pulled);
+  std::printf(
+      "distance to the best action after %d updates: plain %.3f, cloned %.3f (pulled "
+      "%.3f), x10 %.3f (pulled %.3f), bad demonstrations x10 %.3f (pulled %.3f)\n",
+      updates, plain, cloned, cloned_pulled, strong, strong_pulled, filtered, bad_pulled);
   // Good demonstrations (half the batch): the critic rates them above the mean action, so they
   // are all pulled, and the mean action gets there sooner than by the critic's gradient alone
   // (the entropy term holds it back from the edge of the squashed range).

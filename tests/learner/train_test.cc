@@ -12,8 +12,8 @@
 
 #include "core/error.h"
 #include "core/files.h"
-#include "engine/local_policy.h"
 #include "engine/hdf5.h"
+#include "engine/local_policy.h"
 #include "learner/replay.h"
 #include "learner/sac.h"
 #include "learner/tb_writer.h"
@@ -25,13 +25,22 @@ namespace fs = std::filesystem;
 
 // A tiny, fast run: the vector encoder, small networks, short episodes, 4 envs.
 TrainConfig SmallConfig() {
-  const std::vector<std::string> overrides = {
-      "learner.encoder=vector", "learner.hidden=[32,32]", "learner.batch_size=32",
-      "replay.capacity=4000",   "train.num_envs=4",       "train.warmup_steps=200",
-      "train.updates_per_step=0.05", "train.log_interval=200", "train.policy_sync_updates=5",
-      "checkpoint.interval_steps=400", "checkpoint.keep_last=2",
-      "validation.interval_steps=400", "validation.episodes=1", "validation.num_envs=4",
-      "episode.max_steps=60",   "env.threads=1"};
+  const std::vector<std::string> overrides = {"learner.encoder=vector",
+                                              "learner.hidden=[32,32]",
+                                              "learner.batch_size=32",
+                                              "replay.capacity=4000",
+                                              "train.num_envs=4",
+                                              "train.warmup_steps=200",
+                                              "train.updates_per_step=0.05",
+                                              "train.log_interval=200",
+                                              "train.policy_sync_updates=5",
+                                              "checkpoint.interval_steps=400",
+                                              "checkpoint.keep_last=2",
+                                              "validation.interval_steps=400",
+                                              "validation.episodes=1",
+                                              "validation.num_envs=4",
+                                              "episode.max_steps=60",
+                                              "env.threads=1"};
   return ResolveTrainConfig(LoadConfig<TrainConfig>("", overrides), "");
 }
 
@@ -140,7 +149,7 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   fs::remove_all(dir);
   // A robot that never moves (max speed 0) stalls in every mean-action episode after 20 steps:
   // 2 mean slots, 60-step episodes, 150 steps each after the 200 warm-up steps.
-  cfg.train.takeover_steps = 20;
+  cfg.train.teacher.stall_steps = 20;
   cfg.robot.max_speed_mps = 0.0;
   RunTraining(cfg, options);
   const auto lines = ReadMetrics(dir);
@@ -152,9 +161,9 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   // The yielding teacher with every pedestrian counted near: every stall yields, none goes to
   // `straight`; the still robot cannot back off, so each yield ends at its 20-step limit and the
   // slot stalls again 20 steps later.
-  cfg.train.takeover = "yield";
-  cfg.train.yield_radius_m = 100.0;
-  cfg.train.yield_max_steps = 20;
+  cfg.train.teacher.mode = "yield";
+  cfg.train.teacher.yield_radius_m = 100.0;
+  cfg.train.teacher.yield_max_steps = 20;
   cfg.crowd.peds_min = 1;
   RunTraining(cfg, options);
   const auto yl = ReadMetrics(dir);
@@ -163,7 +172,7 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   fs::remove_all(dir);
   // train.takeover_penalty lands on the transitions where the teacher takes over, in the replay
   // (read back from the checkpoint), and nowhere else: no reward of the env is below -20.
-  cfg.train.takeover = "straight";
+  cfg.train.teacher.mode = "straight";
   cfg.checkpoint.replay = true;
   // The steps the teacher drove are the replay's demonstrations (flag bit 4); the penalised
   // step is the policy's own. With train.bc_demos=teachers the straight slot's steps are too.
@@ -207,15 +216,15 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   cfg.checkpoint.replay = false;
   cfg.train.takeover_penalty = 0;
   // Cloning with no teacher to clone is refused.
-  cfg.train.takeover_steps = 0;
+  cfg.train.teacher.stall_steps = 0;
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
-  cfg.train.takeover_steps = 20;
+  cfg.train.teacher.stall_steps = 20;
   cfg.learner.bc_weight = 0;
-  cfg.train.takeover = "push";
+  cfg.train.teacher.mode = "push";
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
-  cfg.train.takeover = "straight";
+  cfg.train.teacher.mode = "straight";
   cfg.robot.max_speed_mps = 0.5;
-  cfg.train.takeover_steps = 0;
+  cfg.train.teacher.stall_steps = 0;
   cfg.train.straight_fraction = 0.75;
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
 }
@@ -275,7 +284,8 @@ TEST_F(TrainTest, TensorBoardEventFileHasValidFraming) {
 TEST_F(TrainTest, SacLocalPolicyActsFromTheBestCheckpoint) {
   RegisterSacLocalPolicy();
   const TrainConfig cfg = SmallConfig();
-  auto policy = MakeLocalPolicy("sac:" + (*dir_ / "checkpoints" / "best.ckpt").string(), cfg, 0);
+  auto policy =
+      MakeLocalPolicy("sac:" + (*dir_ / "checkpoints" / "best.ckpt").string(), cfg, DwaConfig{}, 0);
   BatchEnv env(cfg, 3);
   env.Reset();
   policy->Act(env, 0);
@@ -283,7 +293,7 @@ TEST_F(TrainTest, SacLocalPolicyActsFromTheBestCheckpoint) {
     EXPECT_GE(env.actions()[i], -1.0f);
     EXPECT_LE(env.actions()[i], 1.0f);
   }
-  EXPECT_THROW(MakeLocalPolicy("sac:/no/such.ckpt", cfg, 0), InputError);
+  EXPECT_THROW(MakeLocalPolicy("sac:/no/such.ckpt", cfg, DwaConfig{}, 0), InputError);
 }
 
 // The checkpoint records the sensor settings it was trained with; an env with others (the same
@@ -298,7 +308,7 @@ TEST_F(TrainTest, SacLocalPolicyRefusesAnotherObservation) {
     BatchEnv env(cfg, 2);
     env.Reset();
     try {
-      MakeLocalPolicy(ckpt, cfg, 0)->Act(env, 0);
+      MakeLocalPolicy(ckpt, cfg, DwaConfig{}, 0)->Act(env, 0);
     } catch (const ConfigError& e) {
       return e.what();
     }
@@ -309,8 +319,10 @@ TEST_F(TrainTest, SacLocalPolicyRefusesAnotherObservation) {
             std::string::npos)
       << refusal("fov_deg", "180");
   const std::string memory = refusal("ped_memory_steps", "50");
-  EXPECT_NE(memory.find("vector_size is 26 in the checkpoint, 38 here"), std::string::npos) << memory;
-  EXPECT_NE(memory.find("sensor.ped_memory_steps is 0 in the checkpoint, 50 here"), std::string::npos);
+  EXPECT_NE(memory.find("vector_size is 26 in the checkpoint, 38 here"), std::string::npos)
+      << memory;
+  EXPECT_NE(memory.find("sensor.ped_memory_steps is 0 in the checkpoint, 50 here"),
+            std::string::npos);
   // A checkpoint written before the settings were recorded is compared by its sizes only.
   BatchEnv env(SmallConfig(), 1);
   ObsSpec old = ObsSpecOf(env);
@@ -318,7 +330,8 @@ TEST_F(TrainTest, SacLocalPolicyRefusesAnotherObservation) {
   old.sensor.clear();
   EXPECT_EQ(ObservationMismatch(old, ObsSpecOf(env)), "");
   old.vector_size = 30;
-  EXPECT_EQ(ObservationMismatch(old, ObsSpecOf(env)), "vector_size is 30 in the checkpoint, 26 here");
+  EXPECT_EQ(ObservationMismatch(old, ObsSpecOf(env)),
+            "vector_size is 30 in the checkpoint, 26 here");
 }
 
 // sac-sample: draws actions (not the mean), reproducibly for one seed.
@@ -329,7 +342,7 @@ TEST_F(TrainTest, SacSamplePolicyDrawsActionsKeyedByTheSeed) {
   BatchEnv env(cfg, 8);
   env.Reset();
   const auto actions_of = [&](const std::string& spec, uint64_t seed) {
-    MakeLocalPolicy(spec, cfg, seed)->Act(env, 0);
+    MakeLocalPolicy(spec, cfg, DwaConfig{}, seed)->Act(env, 0);
     return std::vector<float>(env.actions(), env.actions() + 16);
   };
   const std::vector<float> mean = actions_of("sac:" + ckpt, 1);
@@ -342,7 +355,7 @@ TEST_F(TrainTest, SacSamplePolicyDrawsActionsKeyedByTheSeed) {
     EXPECT_GE(x, -1.0f);
     EXPECT_LE(x, 1.0f);
   }
-  EXPECT_THROW(MakeLocalPolicy("sac-sample:", cfg, 0), UsageError);
+  EXPECT_THROW(MakeLocalPolicy("sac-sample:", cfg, DwaConfig{}, 0), UsageError);
 }
 
 TEST_F(TrainTest, RefusesAnExistingRunWithoutResume) {
@@ -557,8 +570,8 @@ TEST(TrainConfigTest, PresetsLoad) {
   TrainConfig rrl = LoadConfig<TrainConfig>(
       dir / "rrl.yaml",
       {"train.mean_action_fraction=0.25", "train.straight_fraction=0.5", "learner.actor_lr=1e-4",
-       "learner.critic_lr=1e-4", "learner.alpha_lr=1e-4", "train.takeover_steps=50",
-       "train.takeover=yield", "train.takeover_penalty=-10", "learner.bc_weight=1",
+       "learner.critic_lr=1e-4", "learner.alpha_lr=1e-4", "train.teacher.stall_steps=50",
+       "train.teacher.mode=yield", "train.takeover_penalty=-10", "learner.bc_weight=1",
        "train.bc_demos=teachers", "sensor.ped_memory_steps=50", "train.budget_minutes=60"});
   EXPECT_EQ(ConfigToYaml(memory), ConfigToYaml(rrl));
 }

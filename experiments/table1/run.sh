@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# Table I end to end (issue 20): trains every learned row of the paper with several seeds, picks
+# each run's checkpoint by its own validation, evaluates every row on configs/eval/table1.yaml,
+# exports the evaluated policies and writes table1.md / table1.json. Resumable: run it again
+# after an interruption and it goes on where it stopped (finished runs and evaluations are kept).
+#
+#   bash experiments/table1/run.sh                      # the full experiment (hours)
+#   bash experiments/table1/run.sh --stage train        # only the training runs
+#   bash experiments/table1/run.sh --seeds 1 --budget-steps 4000 --episodes 1 --out /tmp/t1
+#                                                        # the plumbing at a tiny budget (tests)
+# Options: --stage train|eval|table|all, --seeds N (3), --budget-steps N (3,000,000 env steps per
+# run: the plateau of the curves in experiments/rrl/), --episodes N (50 per table cell),
+# --out DIR (runs/table1; the committed table and policies go to experiments/results/table1
+# unless --results DIR), --socnav BIN, --jobs N (training runs at once, 1), --nice N, and
+# key=value overrides passed to every training run.
+set -euo pipefail
+root="${SOCNAV_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}"  # SOCNAV_ROOT: when run from a copy
+stage=all seeds=3 budget=3000000 episodes=50 out="$root/runs/table1" results="" jobs=1 nice_level=0
+socnav="$root/build/apps/socnav/socnav"
+extra=()
+while (($#)); do
+  case "$1" in
+    --stage) stage="$2"; shift 2 ;;
+    --seeds) seeds="$2"; shift 2 ;;
+    --budget-steps) budget="$2"; shift 2 ;;
+    --episodes) episodes="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    --results) results="$2"; shift 2 ;;
+    --socnav) socnav="$2"; shift 2 ;;
+    --jobs) jobs="$2"; shift 2 ;;
+    --nice) nice_level="$2"; shift 2 ;;
+    *=*) extra+=("$1"); shift ;;
+    *) echo "table1: unknown option '$1'" >&2; exit 2 ;;
+  esac
+done
+[ -n "$results" ] || results="$out/results"
+[ "$out" != "$root/runs/table1" ] || results="$root/experiments/results/table1"
+export OPENBLAS_NUM_THREADS=1
+mkdir -p "$out/train" "$out/eval" "$results/policies"
+
+# The learned rows: run name, training preset.
+rows=(rrl:rrl rrl-astar:rrl_astar rrl-ppp:rrl_ppp rl-baseline:rl_baseline memory:rrl_memory)
+
+train_one() {  # name preset seed
+  local dir="$out/train/$1-s$3"
+  [ -f "$dir/done" ] && return 0
+  local resume=()
+  [ -f "$dir/checkpoints/latest" ] && resume=(--resume)
+  echo "table1: train $1 seed $3 -> $dir" >&2
+  nice -n "$nice_level" "$socnav" train "$root/configs/train/$2.yaml" \
+    env.seed="$3" learner.seed="$3" train.seed="$3" replay.seed="$3" train.budget_minutes=0 \
+    "${extra[@]}" --budget-steps "$budget" --out "$dir" --quiet "${resume[@]}" \
+    >>"$out/train/$1-s$3.log" 2>&1
+  git -C "$root" rev-parse HEAD >"$dir/commit" 2>/dev/null || true
+  touch "$dir/done"
+}
+
+if [ "$stage" = train ] || [ "$stage" = all ]; then
+  # Seed-major, so that every row has its first seed before any has its third.
+  pending=()
+  for ((s = 0; s < seeds; s++)); do
+    for r in "${rows[@]}"; do pending+=("${r%%:*} ${r#*:} $s"); done
+  done
+  for job in "${pending[@]}"; do
+    # shellcheck disable=SC2086
+    train_one $job &
+    while (($(jobs -rp | wc -l) >= jobs)); do wait -n || exit 1; done
+  done
+  wait
+fi

@@ -1,0 +1,58 @@
+// Every config in configs/ loads as what it is, and a key that moved names its new place.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "core/config.h"
+#include "core/error.h"
+#include "engine/eval.h"
+#include "envs/scenes.h"
+#include "learner/train.h"
+
+namespace socnav {
+namespace {
+
+namespace fs = std::filesystem;
+const fs::path kConfigs = fs::path(SOCNAV_SOURCE_DIR) / "configs";
+
+TEST(Configs, EveryPresetLoadsAndResolves) {
+  int train = 0, eval = 0, scenes = 0;
+  for (const auto& e : fs::directory_iterator(kConfigs / "train")) {
+    SCOPED_TRACE(e.path().string());
+    EXPECT_NO_THROW(ResolveTrainConfig(LoadConfig<TrainConfig>(e.path()), e.path().string()));
+    ++train;
+  }
+  for (const auto& e : fs::directory_iterator(kConfigs / "eval")) {
+    SCOPED_TRACE(e.path().string());
+    EXPECT_NO_THROW(ResolveEvalConfig(LoadConfig<EvalRunConfig>(e.path())));
+    ++eval;
+  }
+  for (const auto& e : fs::directory_iterator(kConfigs / "scenes")) {
+    SCOPED_TRACE(e.path().string());
+    EXPECT_FALSE(LoadSceneSet(e.path()).train.empty());
+    ++scenes;
+  }
+  EXPECT_GE(train, 6);
+  EXPECT_GE(eval, 4);
+  EXPECT_GE(scenes, 2);
+}
+
+TEST(Configs, AMovedKeyNamesItsNewPlace) {
+  for (const auto& [old_key, new_key] :
+       {std::pair{"train.takeover_steps=50", "train.teacher.stall_steps"},
+        std::pair{"train.takeover=yield", "train.teacher.mode"},
+        std::pair{"train.yield_back_m=1", "train.teacher.yield_back_m"}}) {
+    try {
+      LoadConfig<TrainConfig>("", {old_key});
+      ADD_FAILURE() << old_key << " was accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(new_key), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(LoadConfig<TrainConfig>("", {"train.teacher.mode=aside"}).train.teacher.mode, "aside");
+  EXPECT_THROW(LoadConfig<TrainConfig>("", {"train.teacher.mode=push"}), ConfigError);
+}
+
+}  // namespace
+}  // namespace socnav
