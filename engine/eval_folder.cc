@@ -150,7 +150,6 @@ void RemoveIfPresent(const fs::path& p) {
   fs::remove(p, ec);
 }
 
-
 // The trajectory file of a resumed or fresh run, with the run's attributes.
 h5::File OpenTrajectoryFile(const fs::path& path, const EvalRunConfig& config,
                             const std::string& config_yaml, std::set<int>* complete) {

@@ -119,5 +119,4 @@ std::set<int> CompleteTrajectories(const h5::File& file) {
   return done;
 }
 
-
 }  // namespace socnav

@@ -93,8 +93,7 @@ const uint8_t* Collector::Kinds(const BatchEnv& env) {
   return kinds_.data();
 }
 
-int Collector::CountEpisodes(const BatchEnv& env, const float* stored_rewards,
-                             TrainStats* stats) {
+int Collector::CountEpisodes(const BatchEnv& env, const float* stored_rewards, TrainStats* stats) {
   const float* rw = env.rewards();
   const uint8_t* term = env.terminated();
   const uint8_t* trunc = env.truncated();

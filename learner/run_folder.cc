@@ -42,7 +42,8 @@ RunFolder::RunFolder(const fs::path& dir, bool resume)
   const fs::path latest = checkpoints() / kLatestFile;
   const bool have_ckpt = fs::exists(latest);
   if (have_ckpt && !resume)
-    throw UsageError(dir_.string() + ": holds a training run (checkpoints/latest); use --resume "
+    throw UsageError(dir_.string() +
+                     ": holds a training run (checkpoints/latest); use --resume "
                      "to continue it, or another --out");
   if (resume && !have_ckpt)
     throw UsageError(dir_.string() + ": nothing to resume (no checkpoints/latest)");
@@ -88,9 +89,8 @@ fs::path RunFolder::WriteCheckpoint(int64_t env_steps, int keep_last,
 
 void RunFolder::WriteBest(const fs::path& checkpoint, int64_t env_steps, double val_sr) {
   WriteFileAtomic(checkpoints() / "best.ckpt", ReadFile(checkpoint / kLearnerFile));
-  const nlohmann::json b = {{"env_steps", env_steps},
-                            {"val_sr", val_sr},
-                            {"checkpoint", checkpoint.filename().string()}};
+  const nlohmann::json b = {
+      {"env_steps", env_steps}, {"val_sr", val_sr}, {"checkpoint", checkpoint.filename().string()}};
   WriteFileAtomic(checkpoints() / "best.json", b.dump(1) + "\n");
 }
 

@@ -31,8 +31,9 @@ class RunFolder {
   // Writes a checkpoint for `env_steps`: `fill` writes its files into a temporary folder, which
   // then replaces any folder of the same step, becomes `latest`, and the oldest beyond
   // `keep_last` are removed. Returns the checkpoint folder.
-  std::filesystem::path WriteCheckpoint(int64_t env_steps, int keep_last,
-                                        const std::function<void(const std::filesystem::path&)>& fill);
+  std::filesystem::path WriteCheckpoint(
+      int64_t env_steps, int keep_last,
+      const std::function<void(const std::filesystem::path&)>& fill);
   // checkpoints/best.ckpt (a copy of the checkpoint's learner file) and best.json.
   void WriteBest(const std::filesystem::path& checkpoint, int64_t env_steps, double val_sr);
   // One line of validation.jsonl.

@@ -47,10 +47,12 @@ void RegisterSacLocalPolicy() {
   for (const bool sample : {false, true}) {
     const std::string prefix = sample ? "sac-sample" : "sac";
     RegisterLocalPolicyFactory(
-        prefix, [prefix, sample](const std::string& arg, const WorldConfig& /*config*/,
-                                 const DwaConfig& /*dwa*/, uint64_t seed) -> std::unique_ptr<LocalPolicy> {
+        prefix,
+        [prefix, sample](const std::string& arg, const WorldConfig& /*config*/,
+                         const DwaConfig& /*dwa*/, uint64_t seed) -> std::unique_ptr<LocalPolicy> {
           if (arg.empty())
-            throw UsageError("local planner '" + prefix + ":': expected " + prefix + ":<checkpoint>");
+            throw UsageError("local planner '" + prefix + ":': expected " + prefix +
+                             ":<checkpoint>");
           return std::make_unique<SacLocalPolicy>(arg, sample, seed);
         });
   }

@@ -25,8 +25,7 @@ char** g_argv = nullptr;
   const std::filesystem::path learner = self.parent_path() / "socnav-learn";
   if (g_argv) ::execv(learner.c_str(), g_argv);
   throw Error(what + " needs the learner (socnav-learn, with libtorch), which is not runnable at " +
-              learner.string() + ": " + std::strerror(errno) +
-              "; build it with scripts/setup.sh");
+              learner.string() + ": " + std::strerror(errno) + "; build it with scripts/setup.sh");
 }
 
 // A subcommand that takes anything (its own --help too) and hands it to socnav-learn.
@@ -37,9 +36,7 @@ void AddForwarded(CLI::App* parent, const std::string& name, const std::string& 
   cmd->allow_extras();
   cmd->prefix_command();
   const std::string what = parent->get_parent() ? "bench " + name : name;
-  cmd->callback([run, what] {
-    *run = [what]() -> int { ExecLearner("'" + what + "'"); };
-  });
+  cmd->callback([run, what] { *run = [what]() -> int { ExecLearner("'" + what + "'"); }; });
 }
 
 }  // namespace
@@ -49,10 +46,11 @@ void SetLearnerArgv(char** argv) {
   // A sac: planner in eval, rollout or a recovery: the whole command moves to socnav-learn
   // before it has written anything (the run folder's lock is close-on-exec).
   for (const char* prefix : {"sac", "sac-sample"})
-    RegisterLocalPolicyFactory(prefix, [](const std::string& arg, const WorldConfig&,
-                                          const DwaConfig&, uint64_t) -> std::unique_ptr<LocalPolicy> {
-      ExecLearner("the local planner 'sac:" + arg + "'");
-    });
+    RegisterLocalPolicyFactory(prefix,
+                               [](const std::string& arg, const WorldConfig&, const DwaConfig&,
+                                  uint64_t) -> std::unique_ptr<LocalPolicy> {
+                                 ExecLearner("the local planner 'sac:" + arg + "'");
+                               });
 }
 
 void AddTrainCommand(CLI::App& root, Runner* run) {
@@ -62,8 +60,8 @@ void AddTrainCommand(CLI::App& root, Runner* run) {
 }
 
 void AddBenchLearnerCommand(CLI::App* bench, Runner* run) {
-  AddForwarded(bench, "learner", "SAC updates per second for an encoder on synthetic replay contents",
-               run);
+  AddForwarded(bench, "learner",
+               "SAC updates per second for an encoder on synthetic replay contents", run);
 }
 
 void AddBenchTrainCommand(CLI::App* bench, Runner* run) {

@@ -66,8 +66,8 @@ TEST(Rng, DistributionsStayInRangeWithTheRightMoments) {
     normal_sum += z;
     normal_sq += z * z;
   }
-  EXPECT_NEAR(sum / kN, 0.5, 0.02);                         // mean of U(-2, 3)
-  EXPECT_NEAR(sum_sq / kN - 0.25, 25.0 / 12.0, 0.05);       // its variance
+  EXPECT_NEAR(sum / kN, 0.5, 0.02);                    // mean of U(-2, 3)
+  EXPECT_NEAR(sum_sq / kN - 0.25, 25.0 / 12.0, 0.05);  // its variance
   for (int c : below_counts) EXPECT_NEAR(double(c) / kN, 0.2, 0.01);
   EXPECT_NEAR(normal_sum / kN, 0.0, 0.01);
   EXPECT_NEAR(normal_sq / kN, 1.0, 0.02);
