@@ -145,6 +145,7 @@ ResolvedEval ResolveEvalConfig(const EvalRunConfig& input) {
   c.crowd.peds_max = *std::max_element(e.peds.begin(), e.peds.end());
   // Evaluation applies plans after a fixed number of steps, so results never depend on timing.
   c.global.mode = "eval";
+  CheckWorldConfig(c);
   return out;
 }
 

@@ -15,5 +15,6 @@ add_library(socnav_envs
   rewards.cc
   crowd.cc
   batch_env.cc
+  observation.cc
 )
 target_link_libraries(socnav_envs PUBLIC socnav_core Eigen3::Eigen OpenMP::OpenMP_CXX)

@@ -22,6 +22,12 @@ double Dist(double ax, double ay, double bx, double by) { return std::hypot(ax -
 
 }  // namespace
 
+void CheckWorldConfig(const WorldConfig& config) {
+  if (config.crowd.peds_min > config.crowd.peds_max)
+    throw ConfigError("config: crowd.peds_min (" + std::to_string(config.crowd.peds_min) +
+                      ") is above crowd.peds_max (" + std::to_string(config.crowd.peds_max) + ")");
+}
+
 BatchEnv::BatchEnv(const WorldConfig& config, int num_envs) : BatchEnv(config, num_envs, {}) {}
 
 BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<std::string>& maps)
@@ -32,10 +38,7 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
       paths_(num_envs, capacity_) {
   if (num_envs < 1)
     throw ConfigError("BatchEnv: num_envs must be at least 1, got " + std::to_string(num_envs));
-  if (config.crowd.peds_min > config.crowd.peds_max)
-    throw ConfigError("config: crowd.peds_min (" + std::to_string(config.crowd.peds_min) +
-                      ") is larger than crowd.peds_max (" + std::to_string(config.crowd.peds_max) +
-                      ")");
+  CheckWorldConfig(config);
   if (maps.empty()) {
     Init(ResolveScenes(config.env.scenes, config.env.split, ResolveMapsDir(config.maps.dir)));
   } else {

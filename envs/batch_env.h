@@ -68,6 +68,11 @@ struct WorldConfig : SocnavConfig {
   }
 };
 
+// The world's cross-field checks, done once: BatchEnv's constructor runs them, and the run
+// kinds' resolve steps (ResolveTrainConfig, ResolveEvalConfig) through it. ConfigError naming
+// the keys.
+void CheckWorldConfig(const WorldConfig& config);
+
 // What an episode is made of. The training schedule derives it from (seed, slot, episode);
 // evaluation passes a fixed list so every planner faces identical episodes.
 struct EpisodeKey {

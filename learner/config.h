@@ -8,28 +8,9 @@
 #include <vector>
 
 #include "core/config.h"
+#include "envs/observation.h"
 
 namespace socnav {
-
-// The observation a learner is built for: two map_cells x map_cells uint8 ego maps (0 when the
-// observation has no maps) and a float vector (envs/sensor.h). `sensor`: the sensor.* settings
-// that made it (YAML, as ConfigToYaml writes them; "" when unknown, as in checkpoints written
-// before they were recorded). The sizes fix the networks' shapes; the settings fix what the
-// same numbers mean (field of view, scales, the pedestrian memory).
-struct ObsSpec {
-  ObsSpec(int cells = 100, int vector = 26, std::string sensor_yaml = {})
-      : map_cells(cells), vector_size(vector), sensor(std::move(sensor_yaml)) {}
-  int map_cells;
-  int vector_size;
-  std::string sensor;
-  int64_t map_bytes() const { return int64_t(map_cells) * map_cells; }
-  bool operator==(const ObsSpec&) const = default;
-};
-
-// What differs between a checkpoint's observation and an env's, as "map_cells is 100 in the
-// checkpoint, 64 here; sensor.fov_deg is ...", or "" when they agree. Sensor settings are
-// compared where both sides record them.
-std::string ObservationMismatch(const ObsSpec& checkpoint, const ObsSpec& here);
 
 // Parameters of the `rays` encoder: rays cast from the robot through the ego maps.
 struct RaysConfig {

@@ -37,17 +37,6 @@
 
 namespace socnav {
 
-// N observations, row-major, as in the BatchEnv buffers; maps may be null when spec has none.
-struct ObsView {
-  const uint8_t* local_maps = nullptr;  // [N, cells * cells] codes 0/1/2
-  const uint8_t* ped_maps = nullptr;    // [N, cells * cells] 0/1
-  const float* vector_obs = nullptr;    // [N, vector_size]
-};
-
-ObsSpec ObsSpecOf(const BatchEnv& env);
-ObsView CurrentObs(const BatchEnv& env);
-ObsView FinalObs(const BatchEnv& env);
-
 // What a transition was, for the paper's prioritisation.
 enum TransitionKind : uint8_t { kKindOther = 0, kKindNearPed = 1, kKindCollision = 2 };
 inline constexpr int kNumTransitionKinds = 3;

@@ -27,6 +27,21 @@
 namespace socnav {
 namespace fs = std::filesystem;
 
+namespace {
+
+// A value configured once: `*value` follows `source` unless it was set (differs from its
+// default) to something else, which is refused naming both keys.
+void FollowOnce(double* value, double default_value, const char* key, double source,
+                const char* source_key) {
+  if (*value != default_value && *value != source)
+    throw ConfigError(std::string("config: ") + key + " (" + std::to_string(*value) +
+                      ") disagrees with " + source_key + " (" + std::to_string(source) + "); set " +
+                      source_key + " only, " + key + " follows it");
+  *value = source;
+}
+
+}  // namespace
+
 TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& config_path) {
   TrainConfig c = input;
   if (c.train.name.empty())
@@ -54,9 +69,7 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
                       ") and learner.torch_threads (" + std::to_string(c.learner.torch_threads) +
                       ") need " + std::to_string(used) + " threads, more than train.threads (" +
                       std::to_string(c.train.threads) + ")");
-  if (c.crowd.peds_min > c.crowd.peds_max)
-    throw ConfigError("config: crowd.peds_min (" + std::to_string(c.crowd.peds_min) +
-                      ") is above crowd.peds_max (" + std::to_string(c.crowd.peds_max) + ")");
+  CheckWorldConfig(c);
   if (c.train.mean_action_fraction + c.train.straight_fraction > 1.0)
     throw ConfigError("config: train.mean_action_fraction + train.straight_fraction is above 1");
   ParseTakeoverMode(c.train.teacher.mode, "train.teacher.mode");
@@ -66,6 +79,14 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
     throw ConfigError(
         "config: learner.bc_weight needs demonstrations: train.teacher.stall_steps with "
         "train.mean_action_fraction, or train.bc_demos=teachers with train.straight_fraction");
+  FollowOnce(&c.learner.rays.fov_deg, RaysConfig{}.fov_deg, "learner.rays.fov_deg",
+             c.sensor.fov_deg, "sensor.fov_deg");
+  FollowOnce(&c.learner.rays.range_m, RaysConfig{}.range_m, "learner.rays.range_m",
+             c.sensor.range_m, "sensor.range_m");
+  FollowOnce(&c.learner.rays.cell_m, RaysConfig{}.cell_m, "learner.rays.cell_m",
+             c.sensor.map_resolution_m, "sensor.map_resolution_m");
+  FollowOnce(&c.replay.near_ped_m, ReplayConfig{}.near_ped_m, "replay.near_ped_m",
+             c.reward.ped_avoidance_radius_m, "reward.ped_avoidance_radius_m");
   if (c.validation.peds.empty()) throw ConfigError("config: validation.peds is empty");
   if (c.validation.modes.empty()) throw ConfigError("config: validation.modes is empty");
   return c;

@@ -3,6 +3,8 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/config.h"
 #include "core/error.h"
@@ -52,6 +54,28 @@ TEST(Configs, AMovedKeyNamesItsNewPlace) {
   }
   EXPECT_EQ(LoadConfig<TrainConfig>("", {"train.teacher.mode=aside"}).train.teacher.mode, "aside");
   EXPECT_THROW(LoadConfig<TrainConfig>("", {"train.teacher.mode=push"}), ConfigError);
+}
+
+// A value is configured once: the rays encoder follows the sensor, the replay's "near" follows
+// the reward's radius; a contradicting explicit value is refused naming both keys.
+TEST(Configs, DerivedValuesFollowTheirSource) {
+  const TrainConfig c = ResolveTrainConfig(
+      LoadConfig<TrainConfig>("", {"sensor.fov_deg=180", "reward.ped_avoidance_radius_m=1.5"}), "");
+  EXPECT_EQ(c.learner.rays.fov_deg, 180.0);
+  EXPECT_EQ(c.replay.near_ped_m, 1.5);
+  for (const auto& [bad, keys] :
+       {std::pair{std::vector<std::string>{"sensor.fov_deg=180", "learner.rays.fov_deg=120"},
+                  std::pair{"learner.rays.fov_deg", "sensor.fov_deg"}},
+        std::pair{std::vector<std::string>{"replay.near_ped_m=2"},
+                  std::pair{"replay.near_ped_m", "reward.ped_avoidance_radius_m"}}}) {
+    try {
+      ResolveTrainConfig(LoadConfig<TrainConfig>("", bad), "");
+      ADD_FAILURE() << "accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(keys.first), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(keys.second), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace
