@@ -9,8 +9,8 @@ global replanning there either), the observation the 26-float vector only (an ML
 trainer's default `rays` encoder also reads the ego maps), SAC as in learner/sac.h: twin
 critics with Polyak targets, tanh-squashed Gaussian actor, automatic entropy tuning to -2,
 time-limit truncations bootstrap from infos["final_obs"]. Every --eval-minutes the mean action
-is scored on validation episodes as `socnav train` does (val split, 3 cooperative pedestrians,
-seed 1000): the curve's success rate (sr) column.
+is scored on a fixed set of validation episodes (val split, 3 cooperative pedestrians, seed
+1000; one episode per slot, all counted): the curve's success rate (sr) column.
 """
 import argparse
 import csv
@@ -133,20 +133,23 @@ class Sac:
 
 
 def validate(agent, a):
-    """Success rate of the mean action on validation episodes (as `socnav train` validates)."""
+    """Success rate of the mean action on a fixed set of validation episodes (val split, 3
+    cooperative pedestrians, seed 1000): the first episode of each of --val-episodes slots, every
+    one counted. (Counting the first N episodes to end in fewer slots favours the short ones.)"""
     overrides = {"env.split": "val", "env.seed": 1000, "crowd.peds_min": 3, "crowd.peds_max": 3,
                  "crowd.mode": "coop"}
-    done, success = 0, 0
-    with socnav.VectorEnv(a.config, num_envs=min(16, a.val_episodes), threads=a.env_threads,
-                          overrides=overrides) as env:
+    ended = np.zeros(a.val_episodes, dtype=bool)
+    success = 0
+    with socnav.VectorEnv(a.config, num_envs=a.val_episodes, threads=a.env_threads,
+                          overrides=overrides, autoreset_mode="disabled") as env:
         obs, _ = env.reset(seed=1000)
-        while done < a.val_episodes:
+        while not ended.all():
             obs, _, _, _, infos = env.step(agent.act(obs["vector"], deterministic=True))
-            if infos:
-                m = infos["_final_info"]
-                done += int(m.sum())
+            if infos and "_final_info" in infos:
+                m = infos["_final_info"] & ~ended
                 success += int(infos["final_info"]["success"][m].sum())
-    return 100.0 * success / done
+                ended |= m
+    return 100.0 * success / a.val_episodes
 
 
 def plot(rows, path):
