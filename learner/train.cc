@@ -113,6 +113,7 @@ class Trainer {
   TrainResult Finish();
 
  private:
+  bool BudgetReached() const;
   std::unique_ptr<BatchEnv> MakeEnv(int64_t at_steps);
   void RestartEpisodes();
   fs::path WriteCheckpoint();
@@ -216,11 +217,12 @@ std::unique_ptr<BatchEnv> Trainer::MakeEnv(int64_t at_steps) {
   return std::make_unique<BatchEnv>(world_, n_);
 }
 
-bool Trainer::Done() const {
-  if (options_.stop && options_.stop->load()) return true;
+bool Trainer::BudgetReached() const {
   if (budget_steps_ > 0 && env_steps_ >= budget_steps_) return true;
   return budget_minutes_ > 0 && Seconds(t_start_, Clock::now()) >= budget_minutes_ * 60;
 }
+
+bool Trainer::Done() const { return (options_.stop && options_.stop->load()) || BudgetReached(); }
 
 // New episodes in every env, their first observations into the replay.
 void Trainer::BeginEpisodes() {
@@ -422,10 +424,7 @@ TrainResult Trainer::Finish() {
     result.steady_env_steps_per_s = double(paced_->steady_env_steps(env_steps_)) / dt;
     result.steady_updates_per_s = double(paced_->steady_updates()) / dt;
   }
-  const bool budget_reached =
-      (budget_steps_ > 0 && env_steps_ >= budget_steps_) ||
-      (budget_minutes_ > 0 && Seconds(t_start_, Clock::now()) >= budget_minutes_ * 60);
-  result.stopped = options_.stop && options_.stop->load() && !budget_reached;
+  result.stopped = options_.stop && options_.stop->load() && !BudgetReached();
   if (env_steps_ > steps_at_start_ || !options_.resume) {
     const fs::path c = WriteCheckpoint();
     // A final validation (unless one ran at this very step) so best.ckpt always exists.
