@@ -21,10 +21,12 @@
 #include "engine/eval_folder.h"
 #include "engine/hdf5.h"
 #include "engine/local_policy.h"
+#include "engine/policy_registry.h"
 #include "engine/progress.h"
 #include "engine/records.h"
 #include "engine/trajectories.h"
 #include "envs/map_loaders.h"
+#include "envs/observation.h"
 #include "envs/scenes.h"
 
 namespace socnav {
@@ -147,6 +149,39 @@ ResolvedEval ResolveEvalConfig(const EvalRunConfig& input) {
   c.global.mode = "eval";
   CheckWorldConfig(c);
   return out;
+}
+
+namespace {
+
+// Equal as numbers where both are numbers ("90" and "90.0"), else as text.
+bool SameValue(const std::string& a, const std::string& b) {
+  char *ea = nullptr, *eb = nullptr;
+  const double x = std::strtod(a.c_str(), &ea), y = std::strtod(b.c_str(), &eb);
+  if (!a.empty() && !b.empty() && *ea == 0 && *eb == 0) return x == y;
+  return a == b;
+}
+
+}  // namespace
+
+void ApplyLocalPolicySensor(YAML::Node& root) {
+  const std::string local =
+      root["eval"] && root["eval"]["local"] ? root["eval"]["local"].as<std::string>() : "";
+  const std::string sensor = LocalPolicySensor(local);
+  if (sensor.empty()) return;
+  for (const auto& [key, value] : FlatSensor(sensor)) {
+    // Walk (and create) root.sensor.<key parts>; yaml-cpp nodes are handles into the tree.
+    YAML::Node node = root["sensor"];
+    std::string rest = key;
+    for (size_t dot; (dot = rest.find('.')) != std::string::npos; rest = rest.substr(dot + 1))
+      node.reset(node[rest.substr(0, dot)]);
+    YAML::Node leaf = node[rest];
+    if (leaf.IsDefined() && leaf.IsScalar() && !SameValue(leaf.as<std::string>(), value))
+      throw ConfigError("config: sensor." + key + " is " + leaf.as<std::string>() + " here but " +
+                        value + " in the policy " + local +
+                        ", which was trained with it; drop the override (the policy's settings "
+                        "are applied)");
+    leaf = YAML::Load(value);
+  }
 }
 
 uint64_t EvalEpisodeIndex(const std::string& scene, int num_peds, int i) {

@@ -87,6 +87,12 @@ struct ResolvedEval {
 };
 ResolvedEval ResolveEvalConfig(const EvalRunConfig& config);
 
+// Sets sensor.* in a config tree to the settings that its eval.local planner was trained with
+// (a `sac:` checkpoint or exported policy records them), so that a user need not repeat them. A
+// value the tree sets itself (the file or a key=value override) that differs is refused, naming
+// the key. No-op for planners that record none.
+void ApplyLocalPolicySensor(YAML::Node& root);
+
 // The key index of episode i of (scene, peds): the scene name's hash in the high 32 bits, then
 // 12 bits of pedestrian count and 20 bits of i. Independent of the planners and of the mode,
 // so every planner -- and both modes -- face the same starts, goals and pedestrian spawns.

@@ -59,6 +59,10 @@ std::map<std::string, LocalPolicyFactory>& Registry() {
   static std::map<std::string, LocalPolicyFactory> factories;
   return factories;
 }
+std::map<std::string, LocalPolicySensorReader>& SensorReaders() {
+  static std::map<std::string, LocalPolicySensorReader> readers;
+  return readers;
+}
 
 class TrivialLocalPolicy : public LocalPolicy {
  public:
@@ -78,6 +82,25 @@ class TrivialLocalPolicy : public LocalPolicy {
 void RegisterLocalPolicyFactory(const std::string& prefix, LocalPolicyFactory factory) {
   std::lock_guard<std::mutex> lock(RegistryMutex());
   Registry()[prefix] = std::move(factory);
+}
+
+void RegisterLocalPolicySensor(const std::string& prefix, LocalPolicySensorReader reader) {
+  std::lock_guard<std::mutex> lock(RegistryMutex());
+  SensorReaders()[prefix] = std::move(reader);
+}
+
+std::string LocalPolicySensor(const std::string& spec) {
+  if (spec.rfind("aside:", 0) == 0 || spec.rfind("yield:", 0) == 0)
+    return LocalPolicySensor(spec.substr(6));
+  const size_t colon = spec.find(':');
+  if (colon == std::string::npos) return "";
+  LocalPolicySensorReader reader;
+  {
+    std::lock_guard<std::mutex> lock(RegistryMutex());
+    auto it = SensorReaders().find(spec.substr(0, colon));
+    if (it != SensorReaders().end()) reader = it->second;
+  }
+  return reader ? reader(spec.substr(colon + 1)) : "";
 }
 
 std::unique_ptr<LocalPolicy> MakeLocalPolicy(const std::string& spec, const WorldConfig& config,

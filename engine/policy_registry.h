@@ -17,4 +17,12 @@ using LocalPolicyFactory = std::function<std::unique_ptr<LocalPolicy>(
 // Registers (or replaces) the factory of a prefix; thread-safe.
 void RegisterLocalPolicyFactory(const std::string& prefix, LocalPolicyFactory factory);
 
+// The sensor.* settings (YAML) that the planner "<prefix>:<arg>" was trained with (a `sac:`
+// checkpoint records them), so that an evaluation can apply them; "" for none.
+using LocalPolicySensorReader = std::function<std::string(const std::string& arg)>;
+void RegisterLocalPolicySensor(const std::string& prefix, LocalPolicySensorReader reader);
+
+// The settings of a planner name (through yield:/aside:), "" when it records none.
+std::string LocalPolicySensor(const std::string& spec);
+
 }  // namespace socnav

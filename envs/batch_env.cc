@@ -106,7 +106,7 @@ void BatchEnv::Init(const std::vector<std::string>& maps) {
   ended_now_.assign(num_envs_, 0);
   final_records_.resize(num_envs_);
   final_nearest_visible_.assign(num_envs_, 1e9f);
-  if (config_.sensor.ped_memory_steps > 0)
+  if (config_.sensor.memory.steps > 0)
     memory_.assign(size_t(num_envs_) * (capacity_ - 1), PedMemory{});
   for (int e = 0; e < num_envs_; ++e) crowd_.obstacle_set[e] = -1;
 }
@@ -185,7 +185,7 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   done_[env] = 0;
   if (!memory_.empty()) {
     PedMemory* mem = &memory_[size_t(env) * (capacity_ - 1)];
-    for (int i = 0; i < capacity_ - 1; ++i) mem[i].age = config_.sensor.ped_memory_steps + 1;
+    for (int i = 0; i < capacity_ - 1; ++i) mem[i].age = config_.sensor.memory.steps + 1;
   }
   Observe(env);
 }
@@ -216,7 +216,7 @@ void BatchEnv::Observe(int env) {
 }
 
 void BatchEnv::Remember(int env, const RobotPose& pose, uint64_t visible) {
-  const int forget = config_.sensor.ped_memory_steps + 1;
+  const int forget = config_.sensor.memory.steps + 1;
   const int count = capacity_ - 1, first = crowd_.Slot(env, 1);
   PedMemory* mem = &memory_[size_t(env) * count];
   NearestPeds<int> near;  // the remembered ones (the visible ones have age 0)

@@ -214,7 +214,7 @@ class BatchEnv {
   void StepEnv(int env, int thread);
   void EndEpisode(int env);
   void Observe(int env);
-  // sensor.ped_memory_steps: ages env's memory by a step, stores the pedestrians visible now
+  // sensor.memory.steps: ages env's memory by a step, stores the pedestrians visible now
   // and writes the memory slots of its vector observation.
   void Remember(int env, const RobotPose& pose, uint64_t visible);
   bool BrokenState(int env) const;
@@ -235,8 +235,8 @@ class BatchEnv {
   std::vector<RobotState> robots_;
   std::vector<Slot> slots_;
   std::vector<Waypoint> waypoints_;  // [N, kMaxWaypoints]
-  // Where each pedestrian was last seen, [N, capacity_ - 1] (sensor.ped_memory_steps; else
-  // empty); age ped_memory_steps + 1 is "forgotten" (or never seen).
+  // Where each pedestrian was last seen, [N, capacity_ - 1] (sensor.memory.steps; else
+  // empty); age memory.steps + 1 is "forgotten" (or never seen).
   struct PedMemory {
     float x = 0, y = 0, vx = 0, vy = 0;
     int age = 0;

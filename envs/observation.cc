@@ -2,10 +2,33 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <map>
+
 namespace socnav {
 
 ObsSpec ObsSpecOf(const BatchEnv& env) {
   return {env.map_cells(), env.vector_size(), ConfigToYaml(env.config().sensor)};
+}
+
+namespace {
+
+void Flatten(const YAML::Node& node, const std::string& prefix,
+             std::map<std::string, std::string>* out) {
+  for (const auto& kv : node) {
+    const std::string key = prefix + kv.first.as<std::string>();
+    if (kv.second.IsMap())
+      Flatten(kv.second, key + ".", out);
+    else
+      (*out)[key] = kv.second.as<std::string>();
+  }
+}
+
+}  // namespace
+
+std::map<std::string, std::string> FlatSensor(const std::string& sensor_yaml) {
+  std::map<std::string, std::string> out;
+  if (!sensor_yaml.empty()) Flatten(YAML::Load(sensor_yaml), "", &out);
+  return out;
 }
 
 std::string ObservationMismatch(const ObsSpec& checkpoint, const ObsSpec& here) {
@@ -18,11 +41,10 @@ std::string ObservationMismatch(const ObsSpec& checkpoint, const ObsSpec& here) 
   add("map_cells", std::to_string(checkpoint.map_cells), std::to_string(here.map_cells));
   add("vector_size", std::to_string(checkpoint.vector_size), std::to_string(here.vector_size));
   if (checkpoint.sensor.empty() || here.sensor.empty()) return diff;
-  const YAML::Node theirs = YAML::Load(checkpoint.sensor), ours = YAML::Load(here.sensor);
-  for (const auto& kv : ours) {
-    const std::string key = kv.first.as<std::string>();
-    if (theirs[key])
-      add("sensor." + key, theirs[key].as<std::string>(), kv.second.as<std::string>());
+  const auto theirs = FlatSensor(checkpoint.sensor);
+  for (const auto& [key, value] : FlatSensor(here.sensor)) {
+    const auto it = theirs.find(key);
+    if (it != theirs.end()) add("sensor." + key, it->second, value);
   }
   return diff;
 }

@@ -2,6 +2,7 @@
 // The observation interface of the batched env, as learners and Python read it: the spec a
 // network is built for and views onto the BatchEnv's buffers (no copies).
 #include <cstdint>
+#include <map>
 #include <string>
 #include <utility>
 
@@ -28,6 +29,9 @@ struct ObsSpec {
 // checkpoint, 64 here; sensor.fov_deg is ...", or "" when they agree. Sensor settings are
 // compared where both sides record them.
 std::string ObservationMismatch(const ObsSpec& checkpoint, const ObsSpec& here);
+
+// sensor.* settings (YAML) as dotted keys ("memory.steps") and their values as text.
+std::map<std::string, std::string> FlatSensor(const std::string& sensor_yaml);
 
 // N observations, row-major, as in the BatchEnv buffers; maps may be null when spec has none.
 struct ObsView {

@@ -65,10 +65,10 @@ inline constexpr int kMaxSensedPeds = 64;
 // with n(x; lo, hi) = clip(2 (x - lo) / (hi - lo) - 1, -1, 1). Waypoints are padded by repeating
 // the last one (the goal when none is given). Missing pedestrians are "none": distance 1 (at or
 // beyond range), bearing 0, heading 0, flag -1.
-// Not in the protocol: with sensor.ped_memory_steps > 0 the BatchEnv appends a memory block,
+// Not in the protocol: with sensor.memory.steps > 0 the BatchEnv appends a memory block,
 //   [26 + 4j .. 29 + 4j] memory slot j, j = 0..2: the 3 nearest of the pedestrians visible now
 //                        or seen in the last N steps, encoded as a pedestrian slot with the
-//                        flag 1 - 2 age / (N + 1) (see SensorConfig::ped_memory_steps).
+//                        flag 1 - 2 age / (N + 1) (see PedMemoryConfig).
 inline constexpr int kObsWaypoints = 5;
 inline constexpr int kObsPeds = 3;
 inline constexpr int kObsPedFields = 4;
@@ -100,6 +100,24 @@ struct NearestPeds {
 // A pedestrian slot of the vector observation that holds no pedestrian ("none").
 inline void WriteNoPedestrian(float* f) { f[0] = 1.0f, f[1] = 0.0f, f[2] = 0.0f, f[3] = -1.0f; }
 
+// Not in the protocol (`sensor.memory`, steps 0: off). N > 0: a memory for the stand-offs with a
+// pedestrian beside the robot, out of the 90 degree view. A pedestrian seen in the last N steps
+// keeps competing for 3 memory slots at the place and heading it was last seen (as seen from
+// the robot's pose now), its flag fading with the age a (steps since seen) as 1 - 2 a / (N + 1),
+// so +1 is still "visible" and -1 "none". The slots are appended after the protocol's 26 floats,
+// which stay as they are; in_slots writes them over the protocol's pedestrian slots instead (the
+// first design, which changes the protocol's observation). The BatchEnv keeps the memory (the
+// Sensor is stateless); a checkpoint records these settings and evaluation applies them.
+struct PedMemoryConfig {
+  int steps = 0;
+  bool in_slots = false;
+  template <class V>
+  void Visit(V& v) {
+    v.Field("steps", steps, Range{0, 1e6});
+    v.Field("in_slots", in_slots);
+  }
+};
+
 struct SensorConfig {
   double fov_deg = 90.0;
   double range_m = 5.0;
@@ -109,16 +127,7 @@ struct SensorConfig {
   double goal_dist_scale_m = 15.0;     // goal distance at which the observation saturates at +1
   double waypoint_dist_scale_m = 2.5;  // 5 waypoints x 0.5 m, as the reference
   double ped_dist_scale_m = 5.0;       // pedestrian distance scale; the range by default
-  // Not in the protocol (0: off). N > 0: a memory for the stand-offs with a pedestrian beside
-  // the robot, out of the 90 degree view. A pedestrian seen in the last N steps keeps competing
-  // for 3 memory slots at the place and heading it was last seen (as seen from the robot's pose
-  // now), its flag fading with the age a (steps since seen) as 1 - 2 a / (N + 1), so +1 is still
-  // "visible" and -1 "none". The slots are appended after the protocol's 26 floats, which stay
-  // as they are; ped_memory_in_slots writes them over the protocol's pedestrian slots instead
-  // (the first design, which changes the protocol's observation). The BatchEnv keeps the memory
-  // (the Sensor is stateless); a checkpoint records these settings and evaluation refuses others.
-  int ped_memory_steps = 0;
-  bool ped_memory_in_slots = false;
+  PedMemoryConfig memory;              // not in the protocol; off by default
   template <class V>
   void Visit(V& v) {
     v.Field("fov_deg", fov_deg, Range{1.0, 360.0});
@@ -129,17 +138,17 @@ struct SensorConfig {
     v.Field("goal_dist_scale_m", goal_dist_scale_m, Range{0.01, 1e6});
     v.Field("waypoint_dist_scale_m", waypoint_dist_scale_m, Range{0.01, 1e6});
     v.Field("ped_dist_scale_m", ped_dist_scale_m, Range{0.01, 1e6});
-    v.Field("ped_memory_steps", ped_memory_steps, Range{0, 1e6});
-    v.Field("ped_memory_in_slots", ped_memory_in_slots);
+    v.Field("memory", memory);
+    v.Moved("ped_memory_steps", "sensor.memory.steps");
+    v.Moved("ped_memory_in_slots", "sensor.memory.in_slots");
   }
   // The first float of the memory slots: after the protocol's 26, or on its pedestrian slots.
-  int MemoryOffset() const { return ped_memory_in_slots ? kObsPedOffset : kVectorObsSize; }
+  int MemoryOffset() const { return memory.in_slots ? kObsPedOffset : kVectorObsSize; }
   // Floats per vector observation: the protocol's 26, and the memory slots where they end past
   // them.
   int VectorSize() const {
-    return ped_memory_steps > 0
-               ? std::max(kVectorObsSize, MemoryOffset() + kObsPeds * kObsPedFields)
-               : kVectorObsSize;
+    return memory.steps > 0 ? std::max(kVectorObsSize, MemoryOffset() + kObsPeds * kObsPedFields)
+                            : kVectorObsSize;
   }
   // The smallest ray count whose neighbouring rays are at most one ego cell apart at range:
   // ceil(fov_rad * range / res) + 1 (80 for the defaults). A Sensor caps it at kMaxRays.

@@ -13,7 +13,7 @@ Collector::Collector(const TrainConfig& cfg, int num_envs)
     : cfg_(cfg),
       n_(num_envs),
       prioritised_(cfg.replay.sampling == "reward_type"),
-      straight_demos_(cfg.train.bc_demos == "teachers"),
+      straight_demos_(cfg.learner.bc.demos == "teachers"),
       takeover_(cfg.train.teacher, num_envs),
       actions_(size_t(num_envs) * 2),
       kinds_(size_t(num_envs)),

@@ -6,7 +6,7 @@
 // [sampled, n - mean_rows) follow `straight`, the last mean_rows act with the policy's mean
 // action, and a stalled mean-action slot is driven by the takeover teacher (engine/takeover.h)
 // until it hands back. During warm-up every slot acts uniformly at random. The steps a teacher
-// drove are marked as demonstrations (train.bc_demos), and the step a teacher takes a slot over
+// drove are marked as demonstrations (learner.bc.demos), and the step a teacher takes a slot over
 // carries train.takeover_penalty in the stored reward.
 #include <cstdint>
 #include <mutex>

@@ -27,6 +27,28 @@ struct RaysConfig {
   }
 };
 
+// Q-filtered behaviour cloning (Nair et al. 2018, "Overcoming exploration in RL with
+// demonstrations"), not in the protocol: on the replay's demonstration transitions whose action
+// the critic rates above the policy's mean action, the actor loss gains `weight` x the mean
+// squared distance from tanh(mean) to that action. The critic alone only moves the actor along
+// the gradient near its own action, so a teacher's manoeuvre far from it (backing away from a
+// pedestrian) is otherwise never taken up.
+struct BcConfig {
+  double weight = 0.0;  // 0: plain SAC
+  // 0: `weight` for the whole run. N: the weight falls linearly from `weight` at update 0 to 0
+  // at update N and stays off after (cloning for a fast start, then SAC alone).
+  int64_t decay_updates = 0;
+  // Which transitions the collector marks as demonstrations: `takeovers` (the steps a takeover
+  // teacher drove, train.teacher) or `teachers` (those and the train.straight_fraction slots).
+  std::string demos = "takeovers";
+  template <class V>
+  void Visit(V& v) {
+    v.Field("weight", weight, Range{0.0, 1e6});
+    v.Field("decay_updates", decay_updates, Range{0, 1e12});
+    v.Field("demos", demos, OneOf{{"takeovers", "teachers"}});
+  }
+};
+
 struct SacConfig {
   // Observation encoder: "rays" (ranges along rays, no learned encoder), "cnn" (strided CNN over
   // both maps), "paper" (the paper's per-map CNN, for parity; too slow to train on a CPU),
@@ -50,17 +72,7 @@ struct SacConfig {
   double log_std_min = -20.0;
   double log_std_max = 2.0;
   bool freeze_encoder = false;  // the reference's frozen random encoder (not in any optimiser)
-  // Q-filtered behaviour cloning (Nair et al. 2018, "Overcoming exploration in RL with
-  // demonstrations"): on the replay's demonstration transitions (a teacher drove; see
-  // train.bc_demos) whose action the critic rates above the policy's mean action, the actor
-  // loss gains bc_weight x the mean squared distance from tanh(mean) to that action. The
-  // critic alone only moves the actor along the gradient near its own action, so a teacher's
-  // manoeuvre far from it (backing away from a pedestrian) is otherwise never taken up.
-  // 0: plain SAC.
-  double bc_weight = 0.0;
-  // 0: bc_weight for the whole run. N: the weight falls linearly from bc_weight at update 0 to
-  // 0 at update N and stays off after (cloning for a fast start, then SAC alone).
-  int64_t bc_decay_updates = 0;
+  BcConfig bc;                  // behaviour cloning from demonstrations; off by default
   RaysConfig rays;
   template <class V>
   void Visit(V& v) {
@@ -82,8 +94,9 @@ struct SacConfig {
     v.Field("log_std_min", log_std_min, Range{-50.0, 10.0});
     v.Field("log_std_max", log_std_max, Range{-50.0, 10.0});
     v.Field("freeze_encoder", freeze_encoder);
-    v.Field("bc_weight", bc_weight, Range{0.0, 1e6});
-    v.Field("bc_decay_updates", bc_decay_updates, Range{0, 1e12});
+    v.Field("bc", bc);
+    v.Moved("bc_weight", "learner.bc.weight");
+    v.Moved("bc_decay_updates", "learner.bc.decay_updates");
     v.Field("rays", rays);
   }
 };

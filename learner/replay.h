@@ -85,7 +85,7 @@ class ReplayBuffer {
   // observation now in the env buffers (the reset observation where an env ended), the final
   // observation of each env that ended (read only where terminated|truncated), the kinds
   // (null: all kKindOther) and which actions a teacher chose (null: none; for
-  // learner.bc_weight).
+  // learner.bc.weight).
   void Add(const float* actions, const float* rewards, const uint8_t* terminated,
            const uint8_t* truncated, const ObsView& obs, const ObsView& final_obs,
            const uint8_t* kinds, const uint8_t* demos = nullptr);

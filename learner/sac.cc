@@ -29,6 +29,7 @@ constexpr char kCkptMagic[8] = {'S', 'N', 'S', 'A', 'C', 'C', 'K', 'P'};
 constexpr uint32_t kCkptVersion = 1;
 // Noise streams (Rng k1): the learner's updates and acting, a policy copy's acting.
 constexpr uint64_t kUpdateStream = 0x0d;
+constexpr char kPolicyKind[] = "sac_policy";  // an actor-only export
 constexpr uint64_t kLearnerActStream = 0xac;
 constexpr uint64_t kPolicyActStream = 0x90;
 
@@ -114,7 +115,7 @@ class PaperEncoder : public EncoderBase {
     if (spec.vector_size != kVectorObsSize)
       throw ConfigError(
           "learner.encoder=paper needs the protocol's 26-float vector observation "
-          "(no appended sensor.ped_memory_steps slots)");
+          "(no appended sensor.memory slots)");
     const int64_t f = feature_dim;
     for (int m = 0; m < 2; ++m) {
       const std::string p = m == 0 ? "local_" : "ped_";
@@ -428,6 +429,38 @@ std::string ArchitectureMismatch(const ParsedCheckpoint& p, const SacConfig& c,
 
 // ---------------------------------------------------------------------------------------------
 void ApplyTorchThreads(int threads) {
+// Keys renamed since older checkpoints were written (learner.bc, sensor.memory): an old
+// header is read under the new names, so every checkpoint ever written still loads.
+void MoveKey(YAML::Node node, const char* old_key, const char* section, const char* key) {
+  if (!node.IsMap() || !node[old_key]) return;
+  node[section][key] = node[old_key];
+  node.remove(old_key);
+}
+
+void UpgradeHeader(YAML::Node& header) {
+  MoveKey(header["config"], "bc_weight", "bc", "weight");
+  MoveKey(header["config"], "bc_decay_updates", "bc", "decay_updates");
+  if (header["sensor"]) {
+    MoveKey(header["sensor"], "ped_memory_steps", "memory", "steps");
+    MoveKey(header["sensor"], "ped_memory_in_slots", "memory", "in_slots");
+  }
+}
+
+// The container: magic, version, the YAML header, the torch archive, a checksum over both.
+std::string WriteContainer(const YAML::Node& header_node, const std::string& body) {
+  YAML::Emitter e;
+  e << header_node;
+  const std::string header = e.c_str();
+  std::string out(kCkptMagic, 8);
+  out.append(reinterpret_cast<const char*>(&kCkptVersion), 4);
+  PutU64(out, header.size());
+  out += header;
+  PutU64(out, body.size());
+  out += body;
+  PutU64(out, HashBytes(body, HashBytes(header)));
+  return out;
+}
+
   torch::set_num_threads(std::max(1, threads));
   static std::once_flag once;
   std::call_once(once, [] {
@@ -464,6 +497,7 @@ double SquashedGaussianSample(const float* mean, const float* log_std, const flo
   const Tensor a = torch::tanh(u);
   for (int i = 0; i < dim; ++i) action[i] = float(a[0][i].item<double>());
   return SquashedLogProb(u, ls, e).item<double>();
+    UpgradeHeader(p.header);
 }
 
 // The encoder and actor with their input preparation: what acting needs.
@@ -618,16 +652,42 @@ struct SacLearner::Impl {
     // Actor on detached features, critics frozen (their weights get no gradient).
     const Tensor feat_d = feat.detach();
     for (auto& p : critic->parameters()) p.set_requires_grad(false);
+void ExportPolicy(const std::filesystem::path& checkpoint, const std::filesystem::path& out) {
+  ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
+  const std::unique_ptr<SacPolicy> policy = SacPolicy::FromCheckpoint(checkpoint, "cpu");
+  torch::serialize::OutputArchive archive;
+  auto put = [&](const char* key, nn::Module& m) {
+    torch::serialize::OutputArchive sub;
+    m.save(sub);
+    archive.write(key, sub);
+  };
+  if (policy->impl_->encoder->has_weights()) put("encoder", *policy->impl_->encoder);
+  put("actor", *policy->impl_->actor);
+  std::ostringstream payload;
+  archive.save_to(payload);
+  // The header keeps what describes the policy (config, observation, counters); the optimiser
+  // and noise state stay behind with the learner.
+  YAML::Node h = p.header;
+  h["kind"] = kPolicyKind;
+  h["exported_from"] = checkpoint.filename().string();
+  WriteFileAtomic(out, WriteContainer(h, payload.str()));
+}
+
+std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint) {
+  const ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
+  return p.spec.sensor;
+}
+
     auto [mu, ls] = actor->Heads(feat_d);
     auto [pi, logp] = ActorImpl::Squash(mu, ls, eps_pi);
     auto [pq1, pq2] = critic->forward(feat_d, pi);
     const Tensor actor_loss = (alpha * logp - torch::min(pq1, pq2)).mean();
     Tensor total_loss = actor_loss;
     const double bc_weight =
-        config.bc_decay_updates > 0
-            ? config.bc_weight *
-                  std::max(0.0, 1.0 - double(updates) / double(config.bc_decay_updates))
-            : config.bc_weight;
+        config.bc.decay_updates > 0
+            ? config.bc.weight *
+                  std::max(0.0, 1.0 - double(updates) / double(config.bc.decay_updates))
+            : config.bc.weight;
     out.bc_weight = bc_weight;
     if (bc_weight > 0 &&
         std::find(batch.demos.begin(), batch.demos.end(), 1) != batch.demos.end()) {
@@ -717,24 +777,17 @@ struct SacLearner::Impl {
     for (const auto& [k, v] : counters) cn[k] = v;
     h["counters"] = cn;
     h["config"] = YAML::Load(ConfigToYaml(config));
-    YAML::Emitter e;
-    e << h;
-    const std::string header = e.c_str();
-    const std::string body = payload.str();
-    std::string out(kCkptMagic, 8);
-    out.append(reinterpret_cast<const char*>(&kCkptVersion), 4);
-    PutU64(out, header.size());
-    out += header;
-    PutU64(out, body.size());
-    out += body;
-    PutU64(out, HashBytes(body, HashBytes(header)));
-    return out;
+    return WriteContainer(h, payload.str());
   }
 
   void Deserialize(const std::string& data, const std::string& source) {
     const ParsedCheckpoint p = ParseCheckpoint(data, source);
-    if (p.header["kind"].as<std::string>("") != "sac_learner")
-      throw InputError(source, "not a SAC learner checkpoint");
+    const std::string kind = p.header["kind"].as<std::string>("");
+    if (kind == kPolicyKind)
+      throw InputError(source,
+                       "an exported policy (actor only): it acts (sac:) but cannot resume training "
+                       "or be averaged; use the run's learner checkpoint");
+    if (kind != "sac_learner") throw InputError(source, "not a SAC learner checkpoint");
     const std::string diff = ArchitectureMismatch(p, config, spec);
     if (!diff.empty()) throw InputError(source, "checkpoint does not match: " + diff);
     const std::string obs = ObservationMismatch(p.spec, spec);
@@ -883,3 +936,63 @@ const ObsSpec& SacLearner::spec() const { return impl_->spec; }
 std::map<std::string, int64_t>& SacLearner::counters() { return impl_->counters; }
 
 }  // namespace socnav
+void SacLearner::SetDataParallel(GradientReducer* reducer, int rank, int world_size) {
+  impl_->reducer = world_size > 1 ? reducer : nullptr;
+  impl_->dp_rank = rank;
+  impl_->dp_world = std::max(1, world_size);
+}
+
+std::string SacLearner::ParamsSha256() const {
+  const Impl& m = *impl_;
+  auto named = NamedParams({{"encoder", m.encoder.get()},
+                            {"actor", m.actor.ptr().get()},
+                            {"critic", m.critic.ptr().get()},
+                            {"target_encoder", m.target_encoder.get()},
+                            {"target_critic", m.target_critic.ptr().get()}});
+  named.emplace_back("log_alpha", m.log_alpha);
+  return Sha256Hex(named);
+}
+
+// `socnav checkpoint info` (learner/checkpoint_info.h).
+nlohmann::json CheckpointInfo(const std::filesystem::path& path) {
+  const std::string data = ReadFile(path);
+  const ParsedCheckpoint p = ParseCheckpoint(data, path.string());
+  const std::string kind = p.header["kind"].as<std::string>("");
+  if (kind != "sac_learner" && kind != kPolicyKind)
+    throw InputError(path.string(), "unknown checkpoint kind '" + kind + "'");
+  nlohmann::json j;
+  j["file"] = path.string();
+  j["bytes"] = data.size();
+  j["kind"] = kind;
+  j["format"] = kCkptVersion;
+  j["encoder"] = p.config.encoder;
+  j["map_cells"] = p.spec.map_cells;
+  j["vector_size"] = p.spec.vector_size;
+  j["hidden"] = p.config.hidden;
+  j["architecture_digest"] = Hex(HashBytes(Emit(ArchitectureNode(p.config, p.spec))));
+  j["config_digest"] = Hex(HashBytes(Emit(p.header["config"])));
+  nlohmann::json counters = nlohmann::json::object();
+  for (const auto& kv : p.header["counters"])
+    counters[kv.first.as<std::string>()] = kv.second.as<int64_t>();
+  j["counters"] = counters;
+  j["env_steps"] = counters.value("env_steps", int64_t(0));
+  j["updates"] = p.header["updates"].as<int64_t>(0);
+  j["world_size"] = counters.value("world_size", int64_t(1));
+  const std::unique_ptr<SacPolicy> policy = SacPolicy::FromCheckpoint(path, "cpu");
+  j["policy_sha256"] = policy->ParamsSha256();
+  nlohmann::json sizes;
+  sizes["policy"] = policy->num_parameters();  // encoder and actor
+  if (kind == kPolicyKind) {
+    j["params_sha256"] = j["policy_sha256"];
+  } else {
+    SacConfig c = p.config;
+    c.device = "cpu";
+    SacLearner learner(c, p.spec);
+    learner.LoadFromString(data, path.string());
+    j["params_sha256"] = learner.ParamsSha256();
+    sizes["learner"] = learner.num_parameters();  // encoder, actor and critics (no targets)
+  }
+  j["parameters"] = sizes;
+  return j;
+}
+

@@ -58,10 +58,10 @@ struct SacLosses {
   double alpha = 0;      // the alpha used in this update
   double entropy = 0;    // mean -log pi of the sampled actions
   double q_mean = 0;     // mean Q1 on the batch
-  double bc = 0;         // learner.bc_weight: the mean squared distance on the rows it pulled
+  double bc = 0;         // learner.bc.weight: the mean squared distance on the rows it pulled
   double bc_rows = 0;    // the fraction of the batch it pulled (demonstrations the critic rated
                          // above the policy's mean action)
-  double bc_weight = 0;  // the cloning weight of this update (learner.bc_decay_updates)
+  double bc_weight = 0;  // the cloning weight of this update (learner.bc.decay_updates)
 };
 
 // Inference only: the encoder and actor of a learner (a copy), e.g. for collection or `eval`.
@@ -90,9 +90,19 @@ class SacPolicy {
   std::unique_ptr<Impl> impl_;
 };
 
+  friend void ExportPolicy(const std::filesystem::path&, const std::filesystem::path&);
 // Weight averaging over checkpoints of one run (stochastic weight averaging, as in Izmailov et
 // al. 2018): every network weight (encoder, actor, critics, targets) is the mean over
 // `inputs`; the rest (optimisers, alpha, counters) is the last input's. `inputs` must share
+// `socnav export`: the networks acting needs (encoder and actor) of a learner checkpoint, with
+// its header (config, observation settings, counters) under kind `sac_policy`, written
+// atomically to `out`. A few hundred KB for the rays encoder; `sac:` loads it as it is.
+void ExportPolicy(const std::filesystem::path& checkpoint, const std::filesystem::path& out);
+
+// The sensor.* settings (YAML) a checkpoint or exported policy was trained with; "" for a
+// checkpoint written before they were recorded.
+std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint);
+
 // one architecture (Load says what differs otherwise). Written atomically to `out`, a learner
 // checkpoint that `sac:` and --resume read.
 void AverageCheckpoints(const std::vector<std::filesystem::path>& inputs,

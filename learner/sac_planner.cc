@@ -27,7 +27,8 @@ class SacLocalPolicy : public LocalPolicy {
       const std::string diff = ObservationMismatch(policy_->spec(), ObsSpecOf(env));
       if (!diff.empty())
         throw ConfigError(name_ + ": the checkpoint was trained on another observation (" + diff +
-                          "); pass the sensor.* settings it was trained with");
+                          "); the env needs the sensor.* settings it was trained with (socnav eval "
+                          "applies them)");
       checked_ = true;
     }
     policy_->Act(CurrentObs(env), env.num_envs(), /*deterministic=*/!sample_, env.actions());
@@ -55,6 +56,9 @@ void RegisterSacLocalPolicy() {
                              ":<checkpoint>");
           return std::make_unique<SacLocalPolicy>(arg, sample, seed);
         });
+    RegisterLocalPolicySensor(prefix, [](const std::string& arg) {
+      return arg.empty() ? std::string() : CheckpointSensorYaml(arg);
+    });
   }
 }
 

@@ -74,11 +74,11 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
     throw ConfigError("config: train.mean_action_fraction + train.straight_fraction is above 1");
   ParseTakeoverMode(c.train.teacher.mode, "train.teacher.mode");
   const bool takeover_demos = c.train.teacher.stall_steps > 0 && c.train.mean_action_fraction > 0;
-  const bool straight_demos = c.train.bc_demos == "teachers" && c.train.straight_fraction > 0;
-  if (c.learner.bc_weight > 0 && !takeover_demos && !straight_demos)
+  const bool straight_demos = c.learner.bc.demos == "teachers" && c.train.straight_fraction > 0;
+  if (c.learner.bc.weight > 0 && !takeover_demos && !straight_demos)
     throw ConfigError(
-        "config: learner.bc_weight needs demonstrations: train.teacher.stall_steps with "
-        "train.mean_action_fraction, or train.bc_demos=teachers with train.straight_fraction");
+        "config: learner.bc.weight needs demonstrations: train.teacher.stall_steps with "
+        "train.mean_action_fraction, or learner.bc.demos=teachers with train.straight_fraction");
   FollowOnce(&c.learner.rays.fov_deg, RaysConfig{}.fov_deg, "learner.rays.fov_deg",
              c.sensor.fov_deg, "sensor.fov_deg");
   FollowOnce(&c.learner.rays.range_m, RaysConfig{}.range_m, "learner.rays.range_m",
@@ -287,7 +287,7 @@ void Trainer::LogIfDue() {
     j["takeovers"] = collector_->takeover().takeovers();
     if (cfg_.train.teacher.mode != "straight") j["yields"] = collector_->takeover().yields();
   }
-  losses.WriteTo(j, cfg_.learner.bc_weight > 0);
+  losses.WriteTo(j, cfg_.learner.bc.weight > 0);
   j["alpha"] = alpha;
   j["env_steps_per_s"] = double(env_steps_ - steps_at_log_) / dt;
   j["updates_per_s"] = double(updates - updates_at_log_) / dt;

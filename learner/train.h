@@ -69,9 +69,6 @@ struct TrainLoopConfig {
   // Added to the reward of the transition on which a teacher takes a slot over (0: none): with
   // it the teacher's rescue does not make stalling look free to the critic.
   double takeover_penalty = 0.0;
-  // Which transitions the replay marks as demonstrations, for learner.bc_weight: `takeovers`
-  // (the steps a takeover teacher drove) or `teachers` (those and the `straight` slots).
-  std::string bc_demos = "takeovers";
   int64_t log_interval = 10000;  // env steps between metrics.jsonl lines
   int policy_sync_updates = 20;  // updates between weight copies into the collection policy
   int64_t budget_steps = 0;      // stop at this many env steps in total (0: no limit)
@@ -102,7 +99,7 @@ struct TrainLoopConfig {
                           "yield_aside_clear_m"})
       v.Moved(k, std::string("train.teacher.") + k);
     v.Field("takeover_penalty", takeover_penalty, Range{-1000.0, 1000.0});
-    v.Field("bc_demos", bc_demos, OneOf{{"takeovers", "teachers"}});
+    v.Moved("bc_demos", "learner.bc.demos");
     v.Field("log_interval", log_interval, Range{1, 1e12});
     v.Field("policy_sync_updates", policy_sync_updates, Range{1, 1e9});
     v.Field("budget_steps", budget_steps, Range{0, 1e15});

@@ -17,7 +17,7 @@ set(socnav_commands
 add_library(socnav_commands OBJECT ${socnav_commands})
 target_link_libraries(socnav_commands PRIVATE socnav_engine CLI11::CLI11)
 
-add_executable(socnav-learn main.cc cmd_train.cc cmd_bench_learner.cc cmd_bench_train.cc)
+add_executable(socnav-learn main.cc cmd_train.cc cmd_export.cc cmd_checkpoint.cc cmd_bench_learner.cc cmd_bench_train.cc)
 target_compile_definitions(socnav-learn PRIVATE SOCNAV_WITH_LEARNER)
 target_link_libraries(socnav-learn PRIVATE socnav_commands socnav_learner CLI11::CLI11)
 

@@ -93,6 +93,7 @@ int RunEvalCommand(const EvalArgs& args) {
   if (args.envs >= 0) root["eval"]["num_envs"] = args.envs;
   if (args.threads >= 0) root["eval"]["threads"] = args.threads;
   if (args.trajectories) root["eval"]["trajectories"] = true;
+  ApplyLocalPolicySensor(root);
   const EvalRunConfig config = ConfigFromYaml<EvalRunConfig>(root);
 
   EvalOptions options;

@@ -51,6 +51,15 @@ void SetLearnerArgv(char** argv) {
                                   uint64_t) -> std::unique_ptr<LocalPolicy> {
                                  ExecLearner("the local planner 'sac:" + arg + "'");
                                });
+  for (const char* prefix : {"sac", "sac-sample"})
+    RegisterLocalPolicySensor(prefix, [](const std::string& arg) -> std::string {
+      ExecLearner("the local planner 'sac:" + arg + "'");
+    });
+}
+
+void AddExportCommand(CLI::App& root, Runner* run) {
+  AddForwarded(&root, "export",
+               "write the actor-only policy of a checkpoint (what sac:<file> needs to act)", run);
 }
 
 void AddTrainCommand(CLI::App& root, Runner* run) {

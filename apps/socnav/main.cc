@@ -131,6 +131,7 @@ int main(int argc, char** argv) {
   cli::AddRenderEpisodeCommand(app, &run);
   cli::AddTrainCommand(app, &run);
   cli::AddSweepCommand(app, &run);
+  cli::AddExportCommand(app, &run);
 #ifdef SOCNAV_WITH_LEARNER
   // `sac:<checkpoint>` as a local planner (eval, rollout): the engine cannot see learner/.
   RegisterSacLocalPolicy();

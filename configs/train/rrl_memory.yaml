@@ -8,15 +8,19 @@
 # 94.7 %.
 #
 #   socnav train configs/train/rrl_memory.yaml --budget-minutes 60
-#   socnav eval configs/eval/val.yaml sensor.ped_memory_steps=50 --local sac:runs/rrl_memory/checkpoints/best.ckpt
+#   socnav eval configs/eval/val.yaml --local sac:runs/rrl_memory/checkpoints/best.ckpt
+# (the checkpoint carries sensor.memory; evaluation applies it)
 extends: rrl.yaml
 sensor:
-  ped_memory_steps: 50
+  memory:
+    steps: 50
 learner:
   actor_lr: 1.0e-4
   critic_lr: 1.0e-4
   alpha_lr: 1.0e-4
-  bc_weight: 1.0
+  bc:
+    weight: 1.0
+    demos: teachers
 train:
   budget_minutes: 60
   mean_action_fraction: 0.25
@@ -25,4 +29,3 @@ train:
     stall_steps: 50
     mode: yield
   takeover_penalty: -10
-  bc_demos: teachers

@@ -11,13 +11,14 @@
 # Options: --stage train|eval|table|all, --seeds N (3), --budget-steps N (3,000,000 env steps per
 # run: the plateau of the curves in experiments/rrl/), --episodes N (50 per table cell),
 # --out DIR (runs/table1; the committed table and policies go to experiments/results/table1
-# unless --results DIR), --socnav BIN, --jobs N (training runs at once, 1), --nice N, and
-# key=value overrides passed to every training run.
+# unless --results DIR), --socnav BIN, --jobs N (runs at once, 1), --nice N, --eval-set KEY=VALUE
+# (an override for every evaluation; repeatable), and key=value overrides passed to every
+# training run.
 set -euo pipefail
 root="${SOCNAV_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}"  # SOCNAV_ROOT: when run from a copy
 stage=all seeds=3 budget=3000000 episodes=50 out="$root/runs/table1" results="" jobs=1 nice_level=0
 socnav="$root/build/apps/socnav/socnav"
-extra=()
+extra=() eval_extra=()
 while (($#)); do
   case "$1" in
     --stage) stage="$2"; shift 2 ;;
@@ -29,6 +30,7 @@ while (($#)); do
     --socnav) socnav="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
     --nice) nice_level="$2"; shift 2 ;;
+    --eval-set) eval_extra+=("$2"); shift 2 ;;
     *=*) extra+=("$1"); shift ;;
     *) echo "table1: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -40,6 +42,17 @@ mkdir -p "$out/train" "$out/eval" "$results/policies"
 
 # The learned rows: run name, training preset.
 rows=(rrl:rrl rrl-astar:rrl_astar rrl-ppp:rrl_ppp rl-baseline:rl_baseline memory:rrl_memory)
+
+run_jobs() {  # function, then one job per argument ("arg1 arg2 ..."), $jobs at a time
+  local fn="$1" job
+  shift
+  for job in "$@"; do
+    # shellcheck disable=SC2086
+    "$fn" $job &
+    while (($(jobs -rp | wc -l) >= jobs)); do wait -n || exit 1; done
+  done
+  wait
+}
 
 train_one() {  # name preset seed
   local dir="$out/train/$1-s$3"
@@ -61,10 +74,51 @@ if [ "$stage" = train ] || [ "$stage" = all ]; then
   for ((s = 0; s < seeds; s++)); do
     for r in "${rows[@]}"; do pending+=("${r%%:*} ${r#*:} $s"); done
   done
-  for job in "${pending[@]}"; do
-    # shellcheck disable=SC2086
-    train_one $job &
-    while (($(jobs -rp | wc -l) >= jobs)); do wait -n || exit 1; done
+  run_jobs train_one "${pending[@]}"
+fi
+
+# ---------------------------------------------------------------------------------------------
+# Evaluation: every row of the paper's table and ours on configs/eval/table1.yaml. A learned
+# row is evaluated through the exported policy (the file that is committed), so that
+# `socnav eval ... --local sac:<policy> --global <planner>` reproduces it exactly.
+# Row, training run (or a classical local planner), global planner.
+eval_rows=(
+  rrl-ppp:rrl-ppp:ppp rrl-astar:rrl-astar:astar rrl:rrl:none rl-baseline:rl-baseline:none
+  rrl-prime-ppp:rrl:ppp rl-baseline-ppp:rl-baseline:ppp rrl-prime-astar:rrl:astar
+  memory:memory:none memory-ppp:memory:ppp
+  dwa:@dwa:none dwa-ppp:@dwa:ppp dwa-astar:@dwa:astar straight:@straight:none
+  straight-ppp:@straight:ppp
+)
+
+eval_one() {  # row local global
+  local dir="$out/eval/$1"
+  [ -f "$dir/summary.json" ] && return 0
+  echo "table1: eval $1 ($2, global $3) -> $dir" >&2
+  nice -n "$nice_level" "$socnav" eval "$root/configs/eval/table1.yaml" eval.episodes="$episodes" \
+    "${eval_extra[@]}" --local "$2" --global "$3" --out "$dir" --quiet >>"$out/eval/$1.log" 2>&1
+}
+
+if [ "$stage" = eval ] || [ "$stage" = all ]; then
+  pending=()
+  for ((s = 0; s < seeds; s++)); do
+    for r in "${rows[@]}"; do
+      name="${r%%:*}" run="$out/train/${r%%:*}-s$s" policy="$results/policies/${r%%:*}-s$s.ckpt"
+      [ -f "$run/done" ] || { echo "table1: $name seed $s is not trained yet; skipped" >&2; continue; }
+      [ -f "$policy" ] || "$socnav" export "$run" --out "$policy" >&2
+    done
+    for e in "${eval_rows[@]}"; do
+      IFS=: read -r row src global <<<"$e"
+      if [ "${src:0:1}" = @ ]; then
+        ((s == 0)) && pending+=("$row ${src:1} $global")  # deterministic: one run
+      elif [ -f "$results/policies/$src-s$s.ckpt" ]; then
+        pending+=("$row-s$s sac:$results/policies/$src-s$s.ckpt $global")
+      fi
+    done
   done
-  wait
+  run_jobs eval_one "${pending[@]}"
+fi
+
+if [ "$stage" = table ] || [ "$stage" = all ]; then
+  /usr/bin/python3 "$root/experiments/table1/table.py" "$out/eval" --seeds "$seeds" \
+    --out "$results" --train "$out/train"
 fi

@@ -134,15 +134,15 @@ TEST(BatchEnv, AvoidanceFromAllPedestriansChangesOnlyTheReward) {
 // Robots turning on the spot, with and without the memory: the pedestrian each saw keeps a
 // memory slot for N steps at the distance it was last seen, its flag fading with its age; then
 // the slot reads "none". Appended (the default), the protocol's 26 floats are untouched; in the
-// pedestrian slots (ped_memory_in_slots), everything else is.
+// pedestrian slots (memory.in_slots), everything else is.
 void CheckPedestrianMemory(bool in_slots) {
   WorldConfig plain = SmallConfig(3);
   plain.crowd.peds_min = plain.crowd.peds_max = 1;
   plain.episode.max_steps = 500;
   WorldConfig memory = plain;
   const int n = 6;
-  memory.sensor.ped_memory_steps = n;
-  memory.sensor.ped_memory_in_slots = in_slots;
+  memory.sensor.memory.steps = n;
+  memory.sensor.memory.in_slots = in_slots;
   const int num_envs = 32;
   BatchEnv a(plain, num_envs, kMaps), b(memory, num_envs, kMaps);
   ASSERT_EQ(a.vector_size(), kVectorObsSize);

@@ -449,7 +449,7 @@ std::pair<double, double> TrainOnDemonstrations(double bc_weight, const float de
   const float* best = kBestAction;
   const ReplayBatch batch = DemoBatch(demo);
   SacConfig c = SmallConfig();
-  c.bc_weight = bc_weight;
+  c.bc.weight = bc_weight;
   SacLearner learner(c, spec);
   double pulled = 0;
   for (int i = 0; i < updates; ++i) {
@@ -489,8 +489,8 @@ TEST(SacTest, BehaviourCloningWeightDecaysToZeroOverItsUpdates) {
   ApplyTorchThreads(1);
   const ReplayBatch batch = DemoBatch(kBestAction);
   SacConfig c = SmallConfig();
-  c.bc_weight = 2.0;
-  c.bc_decay_updates = 40;
+  c.bc.weight = 2.0;
+  c.bc.decay_updates = 40;
   SacLearner learner(c, ObsSpec{0, 3});
   std::vector<SacLosses> l;
   for (int i = 0; i < 60; ++i) l.push_back(learner.Update(batch));

@@ -175,11 +175,11 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   cfg.train.teacher.mode = "straight";
   cfg.checkpoint.replay = true;
   // The steps the teacher drove are the replay's demonstrations (flag bit 4); the penalised
-  // step is the policy's own. With train.bc_demos=teachers the straight slot's steps are too.
+  // step is the policy's own. With learner.bc.demos=teachers the straight slot's steps are too.
   int64_t takeover_demos = 0;
   for (double penalty : {0.0, -100.0}) {
     cfg.train.takeover_penalty = penalty;
-    cfg.learner.bc_weight = penalty != 0 ? 1.0 : 0.0;
+    cfg.learner.bc.weight = penalty != 0 ? 1.0 : 0.0;
     RunTraining(cfg, options);
     const auto metrics = ReadMetrics(dir);
     const int64_t takeovers = metrics.back()["takeovers"].get<int64_t>();
@@ -202,7 +202,7 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
     takeover_demos = demos;
     fs::remove_all(dir);
   }
-  cfg.train.bc_demos = "teachers";
+  cfg.learner.bc.demos = "teachers";
   RunTraining(cfg, options);
   {
     const std::vector<uint8_t> flags =
@@ -212,14 +212,14 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
     EXPECT_GE(demos, takeover_demos + 140);
     fs::remove_all(dir);
   }
-  cfg.train.bc_demos = "takeovers";
+  cfg.learner.bc.demos = "takeovers";
   cfg.checkpoint.replay = false;
   cfg.train.takeover_penalty = 0;
   // Cloning with no teacher to clone is refused.
   cfg.train.teacher.stall_steps = 0;
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
   cfg.train.teacher.stall_steps = 20;
-  cfg.learner.bc_weight = 0;
+  cfg.learner.bc.weight = 0;
   cfg.train.teacher.mode = "push";
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
   cfg.train.teacher.mode = "straight";
@@ -304,7 +304,7 @@ TEST_F(TrainTest, SacLocalPolicyRefusesAnotherObservation) {
   const auto refusal = [&](const std::string& key, const std::string& value) -> std::string {
     TrainConfig cfg = SmallConfig();
     if (key == "fov_deg") cfg.sensor.fov_deg = std::stod(value);
-    if (key == "ped_memory_steps") cfg.sensor.ped_memory_steps = std::stoi(value);
+    if (key == "memory.steps") cfg.sensor.memory.steps = std::stoi(value);
     BatchEnv env(cfg, 2);
     env.Reset();
     try {
@@ -318,10 +318,10 @@ TEST_F(TrainTest, SacLocalPolicyRefusesAnotherObservation) {
   EXPECT_NE(refusal("fov_deg", "180").find("sensor.fov_deg is 90 in the checkpoint, 180 here"),
             std::string::npos)
       << refusal("fov_deg", "180");
-  const std::string memory = refusal("ped_memory_steps", "50");
+  const std::string memory = refusal("memory.steps", "50");
   EXPECT_NE(memory.find("vector_size is 26 in the checkpoint, 38 here"), std::string::npos)
       << memory;
-  EXPECT_NE(memory.find("sensor.ped_memory_steps is 0 in the checkpoint, 50 here"),
+  EXPECT_NE(memory.find("sensor.memory.steps is 0 in the checkpoint, 50 here"),
             std::string::npos);
   // A checkpoint written before the settings were recorded is compared by its sizes only.
   BatchEnv env(SmallConfig(), 1);
@@ -571,8 +571,8 @@ TEST(TrainConfigTest, PresetsLoad) {
       dir / "rrl.yaml",
       {"train.mean_action_fraction=0.25", "train.straight_fraction=0.5", "learner.actor_lr=1e-4",
        "learner.critic_lr=1e-4", "learner.alpha_lr=1e-4", "train.teacher.stall_steps=50",
-       "train.teacher.mode=yield", "train.takeover_penalty=-10", "learner.bc_weight=1",
-       "train.bc_demos=teachers", "sensor.ped_memory_steps=50", "train.budget_minutes=60"});
+       "train.teacher.mode=yield", "train.takeover_penalty=-10", "learner.bc.weight=1",
+       "learner.bc.demos=teachers", "sensor.memory.steps=50", "train.budget_minutes=60"});
   EXPECT_EQ(ConfigToYaml(memory), ConfigToYaml(rrl));
 }
 

@@ -67,7 +67,7 @@ def test_spaces_shapes_dtypes_and_contains():
 
 
 def test_memory_slots_widen_the_vector():
-    with make(2, overrides={**SMALL, "sensor.ped_memory_steps": 5}) as env:
+    with make(2, overrides={**SMALL, "sensor.memory.steps": 5}) as env:
         obs, _ = env.reset(seed=0)
         assert obs["vector"].shape[1] > 26
         assert env.single_observation_space["vector"].shape == (obs["vector"].shape[1],)

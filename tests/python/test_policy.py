@@ -53,7 +53,7 @@ def test_policy_refuses_another_observation_and_bad_input(checkpoint, tmp_path):
     with socnav.VectorEnv(num_envs=2, threads=1, overrides={"sensor.fov_deg": 180}) as env:
         with pytest.raises(socnav.ConfigError, match="trained on another observation.*fov_deg"):
             socnav.Policy(checkpoint, env=env)
-    with socnav.VectorEnv(num_envs=2, threads=1, overrides={"sensor.ped_memory_steps": 4}) as env:
+    with socnav.VectorEnv(num_envs=2, threads=1, overrides={"sensor.memory.steps": 4}) as env:
         with pytest.raises(socnav.ConfigError, match="vector_size is 26 in the checkpoint"):
             socnav.Policy(checkpoint, env=env)
     policy = socnav.Policy(checkpoint)

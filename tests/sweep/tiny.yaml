@@ -15,8 +15,8 @@ sweep:
     train.warmup_steps: 500
     train.log_interval: 1000
     train.straight_fraction: 0.5
-    train.bc_demos: teachers
-    learner.bc_weight: 1
+    learner.bc.demos: teachers
+    learner.bc.weight: 1
     checkpoint.interval_steps: 1000
     validation.interval_steps: 1000
     validation.episodes: 4
