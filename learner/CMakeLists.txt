@@ -1,6 +1,9 @@
 # learner: SAC, its encoders and replay. The only module that includes torch, and only in
-# sac.cc; every header here is torch-free.
+# sac.cc and dist.cc (c10d); every header here is torch-free.
 find_package(Torch REQUIRED)
+find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 of the parameters (checkpoint info)
+# Gloo (libgloo-dev), which Debian's libtorch_cpu links: c10d's ProcessGroupGloo needs its headers.
+find_library(GLOO_LIBRARY gloo REQUIRED)
 add_library(socnav_learner
   replay.cc
   rays.cc
@@ -14,7 +17,12 @@ add_library(socnav_learner
   validation.cc
   sac_planner.cc
   tb_writer.cc
+  dist.cc
+  dist_launch.cc
 )
-target_link_libraries(socnav_learner PUBLIC socnav_engine PRIVATE ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})
+# c10d's Gloo header is empty unless USE_C10D_GLOO is defined (as torch's own build does).
+set_source_files_properties(dist.cc PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO)
+target_link_libraries(socnav_learner PUBLIC socnav_engine PRIVATE ${TORCH_LIBRARIES} ${GLOO_LIBRARY}
+  OpenSSL::Crypto ${CMAKE_DL_LIBS})
 # Torch's own flags (ABI, warnings) stay private to the library.
 target_compile_options(socnav_learner PRIVATE ${TORCH_CXX_FLAGS})

@@ -7,12 +7,13 @@ namespace socnav {
 
 PacedLearner::PacedLearner(const TrainConfig& cfg, int num_envs, SacLearner& learner,
                            ReplayBuffer& replay, SacPolicy& policy, TrainLocks& locks,
-                           int64_t learn_steps)
+                           int64_t learn_steps, DistGroup* dist)
     : cfg_(cfg),
       learner_(learner),
       replay_(replay),
       policy_(policy),
       locks_(locks),
+      dist_(dist),
       sync_(cfg.train.synchronous),
       learn_min_(std::max<int64_t>(cfg.learner.batch_size,
                                    std::min<int64_t>(cfg.train.warmup_steps, cfg.replay.capacity))),
@@ -41,6 +42,7 @@ void PacedLearner::UpdateOnce() {
   {
     std::lock_guard<std::mutex> lk(locks_.learner);
     l = learner_.Update(batch_);
+    if (dist_) dist_->EndUpdate();
     if (learner_.updates() % cfg_.train.policy_sync_updates == 0) {
       std::lock_guard<std::mutex> pk(locks_.policy);
       learner_.CopyPolicyTo(&policy_);

@@ -16,6 +16,7 @@
 #include <mutex>
 #include <thread>
 
+#include "learner/dist.h"
 #include "learner/replay.h"
 #include "learner/sac.h"
 #include "learner/train.h"
@@ -30,8 +31,12 @@ struct TrainLocks {
 class PacedLearner {
  public:
   // `learn_steps`: transitions collected while learning so far (the checkpointed counter).
+  // With `dist` (several ranks) every rank collects in lockstep, so the allowed update count
+  // is the same on every rank at every step; each update's all-reduce keeps the learners in
+  // step, and the slowest rank paces the others' collection through max_lag.
   PacedLearner(const TrainConfig& cfg, int num_envs, SacLearner& learner, ReplayBuffer& replay,
-               SacPolicy& policy, TrainLocks& locks, int64_t learn_steps);
+               SacPolicy& policy, TrainLocks& locks, int64_t learn_steps,
+               DistGroup* dist = nullptr);
   ~PacedLearner();  // Stop()
   PacedLearner(const PacedLearner&) = delete;
   PacedLearner& operator=(const PacedLearner&) = delete;
@@ -42,6 +47,9 @@ class PacedLearner {
   bool Collected(int n, int64_t env_steps, const std::atomic<bool>* stop);
   // Waits until the updates allowed so far are done, so the ratio holds at the end.
   void Finish(const std::atomic<bool>* stop);
+  // The same without a way out but the learner's failure: before a checkpoint of several ranks,
+  // so that they all stand at the same update.
+  void Drain() { Finish(nullptr); }
   // Joins the learner thread; rethrows its error.
   void Stop();
 
@@ -64,6 +72,7 @@ class PacedLearner {
   ReplayBuffer& replay_;
   SacPolicy& policy_;
   TrainLocks& locks_;
+  DistGroup* const dist_;
   const bool sync_;
   const int64_t learn_min_, max_lag_;
   ReplayBatch batch_;

@@ -3,6 +3,7 @@
 
 #include <dlfcn.h>
 #include <malloc.h>
+#include <openssl/evp.h>
 #include <torch/torch.h>
 #include <yaml-cpp/yaml.h>
 
@@ -16,6 +17,7 @@
 #include "core/files.h"
 #include "core/rng.h"
 #include "envs/sensor.h"
+#include "learner/checkpoint_info.h"
 #include "learner/rays.h"
 
 namespace socnav {
@@ -27,9 +29,9 @@ using torch::Tensor;
 constexpr int kActionDim = 2;
 constexpr char kCkptMagic[8] = {'S', 'N', 'S', 'A', 'C', 'C', 'K', 'P'};
 constexpr uint32_t kCkptVersion = 1;
+constexpr char kPolicyKind[] = "sac_policy";  // an actor-only export
 // Noise streams (Rng k1): the learner's updates and acting, a policy copy's acting.
 constexpr uint64_t kUpdateStream = 0x0d;
-constexpr char kPolicyKind[] = "sac_policy";  // an actor-only export
 constexpr uint64_t kLearnerActStream = 0xac;
 constexpr uint64_t kPolicyActStream = 0x90;
 
@@ -313,6 +315,74 @@ Tensor Noise(uint64_t seed, uint64_t stream, uint64_t call, int64_t n, int64_t d
   return device.is_cpu() ? t : t.to(device);
 }
 
+// An update's noise (2b rows: the next actions', then the policy's). With data parallelism rank
+// r of N takes its rows of the whole effective batch's draw (2Nb rows), so that N ranks on N
+// batch shards draw what one process on their union would.
+Tensor UpdateNoise(uint64_t seed, uint64_t call, int64_t b, int rank, int world,
+                   torch::Device device) {
+  if (world <= 1) return Noise(seed, kUpdateStream, call, 2 * b, kActionDim, device);
+  const int64_t all = b * world;
+  const Tensor t = Noise(seed, kUpdateStream, call, 2 * all, kActionDim, torch::kCPU);
+  const Tensor mine = torch::cat({t.narrow(0, rank * b, b), t.narrow(0, all + rank * b, b)}, 0);
+  return mine.to(device);
+}
+
+// Data parallelism: the gradients of one optimiser's parameters, flattened into one buffer,
+// averaged over the ranks and copied back before the step. A parameter without a gradient gets
+// zeros, so every rank applies the same step.
+void ReduceGradients(torch::optim::Optimizer& opt, GradientReducer* reducer) {
+  if (!reducer) return;
+  torch::NoGradGuard guard;
+  std::vector<Tensor> grads;
+  for (auto& group : opt.param_groups())
+    for (auto& p : group.params()) {
+      if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+      grads.push_back(p.grad());
+    }
+  if (grads.empty()) return;
+  std::vector<Tensor> flat_parts;
+  for (const auto& g : grads) flat_parts.push_back(g.reshape({-1}).to(torch::kCPU, torch::kFloat));
+  Tensor flat = torch::cat(flat_parts).contiguous();
+  reducer->AllReduceMean(flat.data_ptr<float>(), flat.numel());
+  int64_t at = 0;
+  for (auto& g : grads) {
+    g.copy_(flat.narrow(0, at, g.numel()).view_as(g));
+    at += g.numel();
+  }
+}
+
+// SHA-256 over named tensors: each name, shape and its float32 bytes, in the given order.
+std::string Sha256Hex(const std::vector<std::pair<std::string, Tensor>>& tensors) {
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr);
+  for (const auto& [name, t] : tensors) {
+    const Tensor c = t.detach().to(torch::kCPU, torch::kFloat).contiguous();
+    EVP_DigestUpdate(ctx, name.data(), name.size() + 1);  // with its NUL: names stay apart
+    for (int64_t d : c.sizes()) EVP_DigestUpdate(ctx, &d, sizeof d);
+    EVP_DigestUpdate(ctx, c.data_ptr<float>(), size_t(c.numel()) * sizeof(float));
+  }
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_DigestFinal_ex(ctx, md, &len);
+  EVP_MD_CTX_free(ctx);
+  std::string hex;
+  char b[3];
+  for (unsigned int i = 0; i < len; ++i) {
+    std::snprintf(b, sizeof b, "%02x", md[i]);
+    hex += b;
+  }
+  return hex;
+}
+
+// The named parameters of `modules` (prefixing each with its module's key), in order.
+std::vector<std::pair<std::string, Tensor>> NamedParams(
+    const std::vector<std::pair<std::string, const nn::Module*>>& modules) {
+  std::vector<std::pair<std::string, Tensor>> out;
+  for (const auto& [key, m] : modules)
+    for (const auto& p : m->named_parameters()) out.emplace_back(key + "." + p.key(), p.value());
+  return out;
+}
+
 void WriteActions(const Tensor& a, float* out) {
   const Tensor c = a.to(torch::kCPU).contiguous();
   std::memcpy(out, c.data_ptr<float>(), sizeof(float) * size_t(c.numel()));
@@ -359,6 +429,38 @@ std::string Hex(uint64_t v) {
 
 void PutU64(std::string& s, uint64_t v) { s.append(reinterpret_cast<const char*>(&v), 8); }
 
+// Keys renamed since older checkpoints were written (learner.bc, sensor.memory): an old
+// header is read under the new names, so every checkpoint ever written still loads.
+void MoveKey(YAML::Node node, const char* old_key, const char* section, const char* key) {
+  if (!node.IsMap() || !node[old_key]) return;
+  node[section][key] = node[old_key];
+  node.remove(old_key);
+}
+
+void UpgradeHeader(YAML::Node& header) {
+  MoveKey(header["config"], "bc_weight", "bc", "weight");
+  MoveKey(header["config"], "bc_decay_updates", "bc", "decay_updates");
+  if (header["sensor"]) {
+    MoveKey(header["sensor"], "ped_memory_steps", "memory", "steps");
+    MoveKey(header["sensor"], "ped_memory_in_slots", "memory", "in_slots");
+  }
+}
+
+// The container: magic, version, the YAML header, the torch archive, a checksum over both.
+std::string WriteContainer(const YAML::Node& header_node, const std::string& body) {
+  YAML::Emitter e;
+  e << header_node;
+  const std::string header = e.c_str();
+  std::string out(kCkptMagic, 8);
+  out.append(reinterpret_cast<const char*>(&kCkptVersion), 4);
+  PutU64(out, header.size());
+  out += header;
+  PutU64(out, body.size());
+  out += body;
+  PutU64(out, HashBytes(body, HashBytes(header)));
+  return out;
+}
+
 struct ParsedCheckpoint {
   YAML::Node header;
   SacConfig config;
@@ -395,6 +497,7 @@ ParsedCheckpoint ParseCheckpoint(const std::string& data, const std::string& sou
     fail("checkpoint checksum mismatch: the file is corrupt");
   try {
     p.header = YAML::Load(header_text);
+    UpgradeHeader(p.header);
     p.config = ConfigFromYaml<SacConfig>(p.header["config"]);
     p.spec.map_cells = p.header["map_cells"].as<int>();
     p.spec.vector_size = p.header["vector_size"].as<int>();
@@ -429,38 +532,6 @@ std::string ArchitectureMismatch(const ParsedCheckpoint& p, const SacConfig& c,
 
 // ---------------------------------------------------------------------------------------------
 void ApplyTorchThreads(int threads) {
-// Keys renamed since older checkpoints were written (learner.bc, sensor.memory): an old
-// header is read under the new names, so every checkpoint ever written still loads.
-void MoveKey(YAML::Node node, const char* old_key, const char* section, const char* key) {
-  if (!node.IsMap() || !node[old_key]) return;
-  node[section][key] = node[old_key];
-  node.remove(old_key);
-}
-
-void UpgradeHeader(YAML::Node& header) {
-  MoveKey(header["config"], "bc_weight", "bc", "weight");
-  MoveKey(header["config"], "bc_decay_updates", "bc", "decay_updates");
-  if (header["sensor"]) {
-    MoveKey(header["sensor"], "ped_memory_steps", "memory", "steps");
-    MoveKey(header["sensor"], "ped_memory_in_slots", "memory", "in_slots");
-  }
-}
-
-// The container: magic, version, the YAML header, the torch archive, a checksum over both.
-std::string WriteContainer(const YAML::Node& header_node, const std::string& body) {
-  YAML::Emitter e;
-  e << header_node;
-  const std::string header = e.c_str();
-  std::string out(kCkptMagic, 8);
-  out.append(reinterpret_cast<const char*>(&kCkptVersion), 4);
-  PutU64(out, header.size());
-  out += header;
-  PutU64(out, body.size());
-  out += body;
-  PutU64(out, HashBytes(body, HashBytes(header)));
-  return out;
-}
-
   torch::set_num_threads(std::max(1, threads));
   static std::once_flag once;
   std::call_once(once, [] {
@@ -497,7 +568,6 @@ double SquashedGaussianSample(const float* mean, const float* log_std, const flo
   const Tensor a = torch::tanh(u);
   for (int i = 0; i < dim; ++i) action[i] = float(a[0][i].item<double>());
   return SquashedLogProb(u, ls, e).item<double>();
-    UpgradeHeader(p.header);
 }
 
 // The encoder and actor with their input preparation: what acting needs.
@@ -549,6 +619,17 @@ void SacPolicy::set_noise(uint64_t stream, uint64_t calls) {
   impl_->calls = calls;
 }
 uint64_t SacPolicy::noise_calls() const { return impl_->calls; }
+std::string SacPolicy::ParamsSha256() const {
+  return Sha256Hex(
+      NamedParams({{"encoder", impl_->encoder.get()}, {"actor", impl_->actor.ptr().get()}}));
+}
+int64_t SacPolicy::num_parameters() const {
+  int64_t n = 0;
+  for (const nn::Module* m : {static_cast<const nn::Module*>(impl_->encoder.get()),
+                              static_cast<const nn::Module*>(impl_->actor.ptr().get())})
+    for (const auto& t : m->parameters()) n += t.numel();
+  return n;
+}
 
 std::unique_ptr<SacPolicy> SacPolicy::FromCheckpoint(const std::filesystem::path& path,
                                                      const std::string& device) {
@@ -570,6 +651,32 @@ std::unique_ptr<SacPolicy> SacPolicy::FromCheckpoint(const std::filesystem::path
                      std::string("bad checkpoint payload: ") + e.what_without_backtrace());
   }
   return std::unique_ptr<SacPolicy>(new SacPolicy(std::move(impl)));
+}
+
+void ExportPolicy(const std::filesystem::path& checkpoint, const std::filesystem::path& out) {
+  ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
+  const std::unique_ptr<SacPolicy> policy = SacPolicy::FromCheckpoint(checkpoint, "cpu");
+  torch::serialize::OutputArchive archive;
+  auto put = [&](const char* key, nn::Module& m) {
+    torch::serialize::OutputArchive sub;
+    m.save(sub);
+    archive.write(key, sub);
+  };
+  if (policy->impl_->encoder->has_weights()) put("encoder", *policy->impl_->encoder);
+  put("actor", *policy->impl_->actor);
+  std::ostringstream payload;
+  archive.save_to(payload);
+  // The header keeps what describes the policy (config, observation, counters); the optimiser
+  // and noise state stay behind with the learner.
+  YAML::Node h = p.header;
+  h["kind"] = kPolicyKind;
+  h["exported_from"] = checkpoint.filename().string();
+  WriteFileAtomic(out, WriteContainer(h, payload.str()));
+}
+
+std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint) {
+  const ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
+  return p.spec.sensor;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -626,8 +733,7 @@ struct SacLearner::Impl {
             .to(torch::kFloat)
             .neg_()
             .add_(1.0);
-    const Tensor eps =
-        Noise(noise_seed, kUpdateStream, uint64_t(updates), 2 * b, kActionDim, device);
+    const Tensor eps = UpdateNoise(noise_seed, uint64_t(updates), b, dp_rank, dp_world, device);
     const Tensor eps_next = eps.narrow(0, 0, b), eps_pi = eps.narrow(0, b, b);
     const Tensor alpha = log_alpha.detach().exp();
     SacLosses out;
@@ -647,37 +753,12 @@ struct SacLearner::Impl {
     const Tensor critic_loss = torch::mse_loss(q1, target) + torch::mse_loss(q2, target);
     critic_opt->zero_grad();
     critic_loss.backward();
+    ReduceGradients(*critic_opt, reducer);
     critic_opt->step();
 
     // Actor on detached features, critics frozen (their weights get no gradient).
     const Tensor feat_d = feat.detach();
     for (auto& p : critic->parameters()) p.set_requires_grad(false);
-void ExportPolicy(const std::filesystem::path& checkpoint, const std::filesystem::path& out) {
-  ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
-  const std::unique_ptr<SacPolicy> policy = SacPolicy::FromCheckpoint(checkpoint, "cpu");
-  torch::serialize::OutputArchive archive;
-  auto put = [&](const char* key, nn::Module& m) {
-    torch::serialize::OutputArchive sub;
-    m.save(sub);
-    archive.write(key, sub);
-  };
-  if (policy->impl_->encoder->has_weights()) put("encoder", *policy->impl_->encoder);
-  put("actor", *policy->impl_->actor);
-  std::ostringstream payload;
-  archive.save_to(payload);
-  // The header keeps what describes the policy (config, observation, counters); the optimiser
-  // and noise state stay behind with the learner.
-  YAML::Node h = p.header;
-  h["kind"] = kPolicyKind;
-  h["exported_from"] = checkpoint.filename().string();
-  WriteFileAtomic(out, WriteContainer(h, payload.str()));
-}
-
-std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint) {
-  const ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
-  return p.spec.sensor;
-}
-
     auto [mu, ls] = actor->Heads(feat_d);
     auto [pi, logp] = ActorImpl::Squash(mu, ls, eps_pi);
     auto [pq1, pq2] = critic->forward(feat_d, pi);
@@ -715,6 +796,7 @@ std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint) {
     }
     actor_opt->zero_grad();
     total_loss.backward();
+    ReduceGradients(*actor_opt, reducer);
     actor_opt->step();
     for (auto& p : critic->parameters()) p.set_requires_grad(true);
 
@@ -722,6 +804,7 @@ std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint) {
       const Tensor alpha_loss = -(log_alpha * (logp.detach() + config.target_entropy)).mean();
       alpha_opt->zero_grad();
       alpha_loss.backward();
+      ReduceGradients(*alpha_opt, reducer);
       alpha_opt->step();
       out.alpha_loss = alpha_loss.item<double>();
     }
@@ -846,6 +929,8 @@ std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint) {
   uint64_t act_calls = 0;
   uint64_t noise_seed = config.seed;  // the seed of the run that wrote the state (on Load)
   std::map<std::string, int64_t> counters;
+  GradientReducer* reducer = nullptr;  // data parallelism (SetDataParallel)
+  int dp_rank = 0, dp_world = 1;
 };
 
 SacLearner::SacLearner(const SacConfig& config, const ObsSpec& spec)
@@ -935,7 +1020,6 @@ const SacConfig& SacLearner::config() const { return impl_->config; }
 const ObsSpec& SacLearner::spec() const { return impl_->spec; }
 std::map<std::string, int64_t>& SacLearner::counters() { return impl_->counters; }
 
-}  // namespace socnav
 void SacLearner::SetDataParallel(GradientReducer* reducer, int rank, int world_size) {
   impl_->reducer = world_size > 1 ? reducer : nullptr;
   impl_->dp_rank = rank;
@@ -996,3 +1080,4 @@ nlohmann::json CheckpointInfo(const std::filesystem::path& path) {
   return j;
 }
 
+}  // namespace socnav

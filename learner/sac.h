@@ -81,19 +81,19 @@ class SacPolicy {
   // The noise stream, so that collection is reproducible and resumable.
   void set_noise(uint64_t stream, uint64_t calls);
   uint64_t noise_calls() const;
+  // SHA-256 (hex) of the encoder and actor parameters, and their count.
+  std::string ParamsSha256() const;
+  int64_t num_parameters() const;
 
   struct Impl;
 
  private:
   explicit SacPolicy(std::unique_ptr<Impl> impl);
   friend class SacLearner;
+  friend void ExportPolicy(const std::filesystem::path&, const std::filesystem::path&);
   std::unique_ptr<Impl> impl_;
 };
 
-  friend void ExportPolicy(const std::filesystem::path&, const std::filesystem::path&);
-// Weight averaging over checkpoints of one run (stochastic weight averaging, as in Izmailov et
-// al. 2018): every network weight (encoder, actor, critics, targets) is the mean over
-// `inputs`; the rest (optimisers, alpha, counters) is the last input's. `inputs` must share
 // `socnav export`: the networks acting needs (encoder and actor) of a learner checkpoint, with
 // its header (config, observation settings, counters) under kind `sac_policy`, written
 // atomically to `out`. A few hundred KB for the rays encoder; `sac:` loads it as it is.
@@ -103,10 +103,21 @@ void ExportPolicy(const std::filesystem::path& checkpoint, const std::filesystem
 // checkpoint written before they were recorded.
 std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint);
 
+// Weight averaging over checkpoints of one run (stochastic weight averaging, as in Izmailov et
+// al. 2018): every network weight (encoder, actor, critics, targets) is the mean over
+// `inputs`; the rest (optimisers, alpha, counters) is the last input's. `inputs` must share
 // one architecture (Load says what differs otherwise). Written atomically to `out`, a learner
 // checkpoint that `sac:` and --resume read.
 void AverageCheckpoints(const std::vector<std::filesystem::path>& inputs,
                         const std::filesystem::path& out);
+
+// Data-parallel training (learner/dist.h): the mean of a flattened gradient over the ranks, in
+// place. Called from the thread that runs SacLearner::Update.
+class GradientReducer {
+ public:
+  virtual ~GradientReducer() = default;
+  virtual void AllReduceMean(float* data, int64_t n) = 0;
+};
 
 class SacLearner {
  public:
@@ -145,6 +156,14 @@ class SacLearner {
   // Counters the training loop keeps with the learner (env steps, episodes, ...); saved and
   // loaded with it.
   std::map<std::string, int64_t>& counters();
+
+  // Data parallelism over `world_size` ranks: Update averages each optimiser step's gradient
+  // with `reducer` before stepping, and rank `rank` draws its rows of the update noise of the
+  // whole effective batch (so N ranks on N batch shards equal one process on their union).
+  void SetDataParallel(GradientReducer* reducer, int rank, int world_size);
+  // SHA-256 (hex) of the network parameters (encoder, actor, critics, targets, log alpha):
+  // what `socnav checkpoint info` prints as params_sha256.
+  std::string ParamsSha256() const;
 
  private:
   friend void AverageCheckpoints(const std::vector<std::filesystem::path>&,

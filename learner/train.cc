@@ -9,6 +9,7 @@
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "core/error.h"
@@ -54,8 +55,12 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
     c.env.scenes = ResolveAutoSceneSet("train", ResolveMapsDir(c.maps.dir));
   // One thread budget (train.threads) for collection and the learner: half each unless one is
   // set explicitly (then the other gets the rest); both all of it when they take turns.
-  const int budget =
+  int budget =
       c.train.threads > 0 ? c.train.threads : std::max(1, int(std::thread::hardware_concurrency()));
+  // A data-parallel rank takes its share of the node's budget (with one thread each, its
+  // collection and learner threads share it).
+  const int local_ranks = DistEnvFromEnvironment().local_world_size;
+  if (local_ranks > 1) budget = std::max(1, budget / local_ranks);
   if (c.learner.torch_threads == 0)
     c.learner.torch_threads =
         c.train.synchronous ? budget
@@ -64,7 +69,7 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
     c.env.threads = c.train.synchronous ? budget : std::max(1, budget - c.learner.torch_threads);
   const int used = c.train.synchronous ? std::max(c.env.threads, c.learner.torch_threads)
                                        : c.env.threads + c.learner.torch_threads;
-  if (c.train.threads > 0 && used > c.train.threads)
+  if (c.train.threads > 0 && local_ranks == 1 && used > c.train.threads)
     throw ConfigError("config: env.threads (" + std::to_string(c.env.threads) +
                       ") and learner.torch_threads (" + std::to_string(c.learner.torch_threads) +
                       ") need " + std::to_string(used) + " threads, more than train.threads (" +
@@ -103,8 +108,8 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 // One training session: the parts of learner/train.h wired together. RunTraining drives it.
 class Trainer {
  public:
-  Trainer(const TrainConfig& cfg, const TrainOptions& options);
-  bool Done() const;
+  Trainer(const TrainConfig& cfg, const TrainOptions& options, DistGroup* dist);
+  bool Done();
   void BeginEpisodes();
   void CollectStep();
   void LogIfDue();
@@ -115,6 +120,12 @@ class Trainer {
  private:
   bool BudgetReached() const;
   std::unique_ptr<BatchEnv> MakeEnv(int64_t at_steps);
+  void JoinGroup();
+  void AggregateForLog(LossSums* losses, int64_t* episodes);
+  void CheckRanksAgree();
+  void SaveRankCheckpoint();
+  RunFolder& folder() { return *folder_; }
+  const RunFolder& folder() const { return *folder_; }
   void RestartEpisodes();
   fs::path WriteCheckpoint();
   void Validate(const fs::path& ckpt);
@@ -126,10 +137,13 @@ class Trainer {
 
   const TrainConfig& cfg_;
   const TrainOptions& options_;
+  DistGroup* const dist_;  // null: one process
+  const int rank_, ranks_;
   const int n_;
   const int64_t budget_steps_;
   const double budget_minutes_;
-  RunFolder folder_;
+  std::optional<RunFolder> folder_;                   // rank 0's alone
+  bool agreed_stop_ = false, agreed_budget_ = false;  // what Done() last decided
   TrainConfig world_;  // cfg_ with the episode seed of the current restart
   std::unique_ptr<BatchEnv> env_;
   std::unique_ptr<SacLearner> learner_;
@@ -143,6 +157,7 @@ class Trainer {
   ProgressLine progress_;
   TrainStats stats_;
   int64_t env_steps_ = 0, episodes_ = 0, steps_at_start_ = 0, updates_at_start_ = 0;
+  int64_t episodes_total_ = 0;  // over every rank, as of the last checkpoint
   double best_sr_ = -1;
   nlohmann::json last_val_;
   fs::path last_checkpoint_;
@@ -151,27 +166,36 @@ class Trainer {
   int64_t next_log_ = 0, next_ckpt_ = 0, next_val_ = 0;
 };
 
-Trainer::Trainer(const TrainConfig& cfg, const TrainOptions& options)
+Trainer::Trainer(const TrainConfig& cfg, const TrainOptions& options, DistGroup* dist)
     : cfg_(cfg),
       options_(options),
+      dist_(dist),
+      rank_(dist ? dist->rank() : 0),
+      ranks_(dist ? dist->size() : 1),
       n_(cfg.train.num_envs),
       budget_steps_(options.budget_steps >= 0 ? options.budget_steps : cfg.train.budget_steps),
       budget_minutes_(options.budget_minutes >= 0 ? options.budget_minutes
                                                   : cfg.train.budget_minutes),
-      folder_(options.out_dir, options.resume),
       world_(cfg),
-      progress_(options.progress, 1.0) {
+      progress_(options.progress && (dist ? dist->rank() : 0) == 0, 1.0) {
   ApplyTorchThreads(cfg.learner.torch_threads);
   // Everything that can refuse the config comes before the run folder is written.
   env_ = MakeEnv(0);
   const ObsSpec spec = ObsSpecOf(*env_);
   learner_ = std::make_unique<SacLearner>(cfg.learner, spec);
   auto& counters = learner_->counters();
-  const fs::path& from = folder_.resume_from();
-  if (!from.empty()) {
-    learner_->Load(from / RunFolder::kLearnerFile);
-    env_ = MakeEnv(counters["env_steps"]);
-  }
+  if (rank_ == 0) folder_.emplace(options.out_dir, options.resume);
+  const fs::path from = folder_ ? folder_->resume_from() : fs::path();
+  if (!from.empty()) learner_->Load(from / RunFolder::kLearnerFile);
+  if (dist_) JoinGroup();
+  const int64_t ranks_before = counters.count("world_size") ? counters["world_size"] : 1;
+  counters["world_size"] = ranks_;  // in every checkpoint (socnav checkpoint info)
+  if (rank_ == 0 && options.resume && ranks_before != ranks_)
+    std::fprintf(stderr,
+                 "train: resuming a %lld-rank run with %d rank%s: networks, optimisers and "
+                 "counters restored; the replay starts empty on every rank\n",
+                 (long long)ranks_before, ranks_, ranks_ > 1 ? "s" : "");
+  if (options.resume) env_ = MakeEnv(counters["env_steps"]);
   replay_ = std::make_unique<ReplayBuffer>(cfg.replay, spec, n_);
   if (!from.empty() && cfg.checkpoint.replay) {
     if (!fs::exists(from / RunFolder::kReplayFile))
@@ -181,32 +205,48 @@ Trainer::Trainer(const TrainConfig& cfg, const TrainOptions& options)
   }
   replanner_ = std::make_unique<Replanner>(cfg.global, *env_);
   policy_ = learner_->MakePolicy();
-  policy_->set_noise(1, uint64_t(counters["noise_calls"]));
+  // Each rank's collection samples its own noise stream (rank 0 keeps the one-process stream).
+  policy_->set_noise(1 + uint64_t(rank_) * 0x10001, uint64_t(counters["noise_calls"]));
   collector_ = std::make_unique<Collector>(cfg, n_);
 
-  fs::create_directories(folder_.checkpoints());
-  WriteFileAtomic(folder_.dir() / "config.yaml", ConfigToYaml(cfg));
-  metrics_ = std::make_unique<MetricsLog>(folder_.dir());
+  if (rank_ == 0) {
+    fs::create_directories(folder().checkpoints());
+    WriteFileAtomic(folder().dir() / "config.yaml", ConfigToYaml(cfg));
+    metrics_ = std::make_unique<MetricsLog>(folder().dir());
+  }
   env_steps_ = counters["env_steps"];
-  episodes_ = counters["episodes"];
+  episodes_ = rank_ == 0 ? counters["episodes"] : 0;  // the sum over ranks is rank 0's share
   if (counters.count("best_val_sr_e4")) best_sr_ = double(counters["best_val_sr_e4"]) / 1e4;
-  if (!from.empty()) best_sr_ = std::max(best_sr_, folder_.RecordedBestSr());
+  if (!from.empty()) best_sr_ = std::max(best_sr_, folder().RecordedBestSr());
   steps_at_start_ = steps_at_log_ = env_steps_;
   updates_at_start_ = updates_at_log_ = learner_->updates();
   paced_ = std::make_unique<PacedLearner>(cfg, n_, *learner_, *replay_, *policy_, locks_,
-                                          counters["learn_steps"]);
+                                          counters["learn_steps"], dist_);
   t_start_ = t_log_ = Clock::now();  // this session's clock (budget_minutes, wall_s)
   next_log_ = NextMultiple(cfg.train.log_interval);
   next_ckpt_ = NextMultiple(cfg.checkpoint.interval_steps);
   next_val_ = NextMultiple(cfg.validation.interval_steps);
-  if (!options.progress) return;
+  if (!options.progress || rank_ != 0) return;
   std::fprintf(stderr, "train: %s -> %s; %d envs on %s/train, %s global planner, encoder %s\n",
-               cfg.train.name.c_str(), folder_.dir().string().c_str(), n_, cfg.env.scenes.c_str(),
+               cfg.train.name.c_str(), folder().dir().string().c_str(), n_, cfg.env.scenes.c_str(),
                cfg.global.planner.c_str(), cfg.learner.encoder.c_str());
+  if (dist_)
+    std::fprintf(stderr, "train: %d ranks (%s), %d envs each, effective batch %d x %d\n", ranks_,
+                 dist_->env().source.c_str(), n_, ranks_, cfg.learner.batch_size);
   std::fprintf(stderr, "train: %s\n", replay_->Describe().c_str());
   if (!from.empty())
     std::fprintf(stderr, "train: resumed from %s at %lld env steps, %lld updates\n",
                  from.string().c_str(), (long long)env_steps_, (long long)learner_->updates());
+}
+
+// Rank 0's learner state (fresh, or the checkpoint it resumed) on every rank, then the gradient
+// all-reduce in every update. A resume with another world size keeps networks and optimisers;
+// the replay shards start empty in any case.
+void Trainer::JoinGroup() {
+  const std::string state = dist_->Broadcast(rank_ == 0 ? learner_->SaveToString() : "");
+  if (rank_ != 0) learner_->LoadFromString(state, "rank 0's learner state");
+  learner_->SetDataParallel(dist_, rank_, ranks_);
+  CheckRanksAgree();
 }
 
 // Fresh episodes from a seed derived from the step count: after a resume (the episodes in
@@ -222,7 +262,20 @@ bool Trainer::BudgetReached() const {
   return budget_minutes_ > 0 && Seconds(t_start_, Clock::now()) >= budget_minutes_ * 60;
 }
 
-bool Trainer::Done() const { return (options_.stop && options_.stop->load()) || BudgetReached(); }
+// With several ranks, one small all-reduce per batch step decides for all of them: a signal on
+// any rank, or rank 0's budget (its clock is the one that counts), stops every rank at the same
+// step, so none is left waiting in a collective.
+bool Trainer::Done() {
+  agreed_stop_ = options_.stop && options_.stop->load();
+  agreed_budget_ = BudgetReached();
+  if (dist_) {
+    int64_t flags[2] = {agreed_stop_, rank_ == 0 && agreed_budget_};
+    dist_->MaxInPlace(flags, 2);
+    agreed_stop_ = flags[0] != 0;
+    agreed_budget_ = flags[1] != 0;
+  }
+  return agreed_stop_ || agreed_budget_;
+}
 
 // New episodes in every env, their first observations into the replay.
 void Trainer::BeginEpisodes() {
@@ -250,7 +303,8 @@ void Trainer::RestartEpisodes() {
 // One batch step: actions, the env step, new plans (before the observation is stored, so it
 // names the new waypoints), the transitions into the replay, episode counts, the learner's pace.
 void Trainer::CollectStep() {
-  collector_->ChooseActions(*env_, env_steps_, *policy_, locks_.policy);
+  // The warm-up and the random actions count this rank's own steps (its replay shard fills).
+  collector_->ChooseActions(*env_, env_steps_ / ranks_, *policy_, locks_.policy);
   env_->Step();
   replanner_->Update(*env_);
   const float* stored = collector_->StoredRewards(*env_);
@@ -261,7 +315,7 @@ void Trainer::CollectStep() {
                  CurrentObs(*env_), FinalObs(*env_), kinds, collector_->demos());
   }
   episodes_ += collector_->CountEpisodes(*env_, stored, &stats_);
-  env_steps_ += n_;
+  env_steps_ += int64_t(n_) * ranks_;  // every rank steps its n_ envs in lockstep
   if (!paced_->Collected(n_, env_steps_, options_.stop)) paced_->Stop();  // rethrows its error
 }
 
@@ -272,13 +326,19 @@ void Trainer::LogIfDue() {
   const auto now = Clock::now();
   const double dt = std::max(1e-9, Seconds(t_log_, now));
   double alpha = 0;
-  const LossSums losses = paced_->TakeLosses(&alpha);
+  LossSums losses = paced_->TakeLosses(&alpha);
   const int64_t updates = paced_->updates();
   const ReplanCounters rc = replanner_->counters();
   nlohmann::json j;
+  int64_t episodes = episodes_;
+  if (dist_) AggregateForLog(&losses, &episodes);
+  if (rank_ != 0) {
+    stats_.ResetInterval();
+    return;
+  }
   j["env_steps"] = env_steps_;
   j["updates"] = updates;
-  j["episodes"] = episodes_;
+  j["episodes"] = episodes;
   j["interval_episodes"] = stats_.interval.episodes;
   stats_.interval.WriteTo(j);
   if (collector_->mean_rows() > 0) stats_.mean.WriteTo(j, "mean_action_");
@@ -291,8 +351,10 @@ void Trainer::LogIfDue() {
   j["alpha"] = alpha;
   j["env_steps_per_s"] = double(env_steps_ - steps_at_log_) / dt;
   j["updates_per_s"] = double(updates - updates_at_log_) / dt;
-  j["replay_size"] = replay_->size();
-  j["warmup"] = env_steps_ - n_ < cfg_.train.warmup_steps;
+  j["replay_size"] = replay_->size();  // rank 0's shard
+  j["warmup"] = env_steps_ / ranks_ - n_ < cfg_.train.warmup_steps;
+  j["world_size"] = ranks_;
+  if (dist_) j["allreduce_ms"] = dist_->MedianAllreduceMs();
   j["wall_s"] = Seconds(t_start_, now);
   j["replan_requests"] = rc.requests;
   j["replan_applied"] = rc.applied;
@@ -305,6 +367,26 @@ void Trainer::LogIfDue() {
   t_log_ = now;
   steps_at_log_ = env_steps_;
   updates_at_log_ = updates;
+}
+
+// The log interval's episode statistics, losses and the episode count summed over the ranks
+// (one all-reduce; the means and rates follow from the sums). Replanner and teacher counters
+// stay rank 0's.
+void Trainer::AggregateForLog(LossSums* l, int64_t* episodes) {
+  auto fields = [&](auto&& visit) {
+    for (EpisodeStats* e : {&stats_.interval, &stats_.mean, &stats_.straight}) {
+      visit(e->episodes), visit(e->success), visit(e->collision), visit(e->timeout);
+      visit(e->steps), visit(e->psv_steps), visit(e->returns), visit(e->critic_returns);
+    }
+    visit(l->n), visit(l->critic), visit(l->actor), visit(l->alpha_loss), visit(l->alpha);
+    visit(l->entropy), visit(l->q_mean), visit(l->bc), visit(l->bc_rows), visit(l->bc_weight);
+    visit(*episodes);
+  };
+  std::vector<double> v;
+  fields([&](auto& x) { v.push_back(double(x)); });
+  dist_->SumInPlace(v.data(), int(v.size()));
+  size_t i = 0;
+  fields([&](auto& x) { x = static_cast<std::remove_reference_t<decltype(x)>>(v[i++]); });
 }
 
 double Trainer::Eta(double sps) const {
@@ -336,20 +418,52 @@ void Trainer::CheckpointIfDue() {
   next_ckpt_ = NextMultiple(cfg_.checkpoint.interval_steps);
   const fs::path c = WriteCheckpoint();
   if (cfg_.train.synchronous) RestartEpisodes();
-  if (!val_due) return;
-  next_val_ = NextMultiple(cfg_.validation.interval_steps);
-  Validate(c);
+  if (val_due) {
+    next_val_ = NextMultiple(cfg_.validation.interval_steps);
+    if (rank_ == 0) Validate(c);
+  }
+  // The other ranks wait for rank 0's checkpoint and validation, however long they take,
+  // rather than time out in their next collective.
+  if (dist_) dist_->WaitForRoot(RunFolder::CheckpointName(env_steps_));
+}
+
+// At a checkpoint every rank has done the same updates (the learners drain to the allowed
+// count, which is the same everywhere): their parameters must be bit-identical.
+void Trainer::CheckRanksAgree() {
+  std::string sha;
+  {
+    std::lock_guard<std::mutex> lk(locks_.learner);
+    sha = learner_->ParamsSha256();
+  }
+  dist_->CheckSame(sha, "params_sha256 after " + std::to_string(learner_->updates()) +
+                            " updates at " + std::to_string(env_steps_) + " env steps");
+}
+
+// dist.save_all_ranks: this rank's final networks beside the run's checkpoints.
+void Trainer::SaveRankCheckpoint() {
+  fs::create_directories(options_.out_dir);
+  std::lock_guard<std::mutex> lk(locks_.learner);
+  learner_->Save(options_.out_dir / ("rank" + std::to_string(rank_) + ".ckpt"));
 }
 
 fs::path Trainer::WriteCheckpoint() {
+  episodes_total_ = episodes_;
+  if (dist_) {
+    paced_->Drain();
+    CheckRanksAgree();
+    double e = double(episodes_);
+    dist_->SumInPlace(&e, 1);
+    episodes_total_ = int64_t(e);
+    if (rank_ != 0) return {};
+  }
   last_checkpoint_ =
-      folder_.WriteCheckpoint(env_steps_, cfg_.checkpoint.keep_last, [&](const fs::path& tmp) {
+      folder().WriteCheckpoint(env_steps_, cfg_.checkpoint.keep_last, [&](const fs::path& tmp) {
         nlohmann::json state;
         {
           std::lock_guard<std::mutex> lk(locks_.learner);
           auto& counters = learner_->counters();
           counters["env_steps"] = env_steps_;
-          counters["episodes"] = episodes_;
+          counters["episodes"] = episodes_total_;
           counters["learn_steps"] = paced_->learn_steps();
           {
             std::lock_guard<std::mutex> pk(locks_.policy);
@@ -373,11 +487,11 @@ fs::path Trainer::WriteCheckpoint() {
 // The baselines' validation SR, once per run folder: the reference lines of the curve.
 void Trainer::ValidateBaselines() {
   for (const std::string& b : cfg_.validation.baselines) {
-    const fs::path out = folder_.ValidationDir("baseline-" + b);
+    const fs::path out = folder().ValidationDir("baseline-" + b);
     if (fs::exists(out / "summary.json")) continue;
     const nlohmann::json summary = ValidateLocalPlanner(cfg_, b, out);
     const double sr = summary.at("pooled").at("sr").get<double>();
-    folder_.AppendValidation({{"baseline", b}, {"sr", sr}, {"pooled", summary.at("pooled")}});
+    folder().AppendValidation({{"baseline", b}, {"sr", sr}, {"pooled", summary.at("pooled")}});
     char buf[160];
     std::snprintf(buf, sizeof buf, "train: validation of the %s baseline: SR %.1f%%", b.c_str(),
                   sr);
@@ -389,22 +503,22 @@ void Trainer::ValidateBaselines() {
 void Trainer::Validate(const fs::path& ckpt) {
   ValidateBaselines();
   const auto t0 = Clock::now();
-  const fs::path out = folder_.ValidationDir(RunFolder::CheckpointName(env_steps_));
+  const fs::path out = folder().ValidationDir(RunFolder::CheckpointName(env_steps_));
   const nlohmann::json summary = ValidateCheckpoint(cfg_, ckpt / RunFolder::kLearnerFile, out);
   const double sr = summary.at("pooled").at("sr").get<double>();
   const bool best = sr > best_sr_;
   if (best) {
     best_sr_ = sr;
-    folder_.WriteBest(ckpt, env_steps_, sr);
+    folder().WriteBest(ckpt, env_steps_, sr);
   }
   last_val_ = {{"val_sr", sr}, {"val_env_steps", env_steps_}, {"val_s", Seconds(t0, Clock::now())}};
   metrics_->Scalar("val/sr", env_steps_, sr);
-  folder_.AppendValidation({{"env_steps", env_steps_},
-                            {"checkpoint", ckpt.filename().string()},
-                            {"best", best},
-                            {"wall_s", Seconds(t_start_, Clock::now())},
-                            {"updates", learner_->updates()},
-                            {"pooled", summary.at("pooled")}});
+  folder().AppendValidation({{"env_steps", env_steps_},
+                             {"checkpoint", ckpt.filename().string()},
+                             {"best", best},
+                             {"wall_s", Seconds(t_start_, Clock::now())},
+                             {"updates", learner_->updates()},
+                             {"pooled", summary.at("pooled")}});
   char buf[160];
   std::snprintf(buf, sizeof buf, "train: validation at %s env steps: SR %.1f%%%s (%.1f s)",
                 FormatCount(double(env_steps_)).c_str(), sr, best ? " (best)" : "",
@@ -415,7 +529,8 @@ void Trainer::Validate(const fs::path& ckpt) {
 // The end of the session: the learner finishes the updates the collected steps allow, then a
 // final checkpoint and validation (unless the run is resumed at its budget already).
 TrainResult Trainer::Finish() {
-  paced_->Finish(options_.stop);
+  // Several ranks finish every allowed update, signal or not: the counts must agree.
+  paced_->Finish(dist_ ? nullptr : options_.stop);
   paced_->Stop();
   TrainResult result;
   result.steady_s = paced_->steady_s();
@@ -424,26 +539,35 @@ TrainResult Trainer::Finish() {
     result.steady_env_steps_per_s = double(paced_->steady_env_steps(env_steps_)) / dt;
     result.steady_updates_per_s = double(paced_->steady_updates()) / dt;
   }
-  result.stopped = options_.stop && options_.stop->load() && !BudgetReached();
+  result.stopped = agreed_stop_ && !agreed_budget_;
+  episodes_total_ = episodes_;
   if (env_steps_ > steps_at_start_ || !options_.resume) {
     const fs::path c = WriteCheckpoint();
     // A final validation (unless one ran at this very step) so best.ckpt always exists.
-    if (cfg_.validation.interval_steps > 0 && !result.stopped &&
+    if (rank_ == 0 && cfg_.validation.interval_steps > 0 && !result.stopped &&
         !(last_val_.contains("val_env_steps") && last_val_["val_env_steps"] == env_steps_))
       Validate(c);
   } else {
-    last_checkpoint_ = folder_.resume_from();
+    if (rank_ == 0) last_checkpoint_ = folder().resume_from();
     progress_.Note("train: the budget (" + std::to_string(budget_steps_) +
                    " env steps) is reached already");
   }
+  if (cfg_.dist.save_all_ranks) SaveRankCheckpoint();
+  if (dist_) dist_->WaitForRoot("final");
   progress_.Note("train: " + std::to_string(env_steps_) + " env steps, " +
-                 std::to_string(learner_->updates()) + " updates, " + std::to_string(episodes_) +
-                 " episodes; checkpoint " + last_checkpoint_.string());
+                 std::to_string(learner_->updates()) + " updates, " +
+                 std::to_string(episodes_total_) + " episodes; checkpoint " +
+                 last_checkpoint_.string());
   result.last_checkpoint = last_checkpoint_;
   result.env_steps = env_steps_;
   result.updates = learner_->updates();
-  result.episodes = episodes_;
+  result.episodes = episodes_total_;
   result.best_val_sr = best_sr_;
+  result.world_size = ranks_;
+  result.rank = rank_;
+  result.local_episodes = episodes_;
+  if (dist_) result.allreduce_ms = dist_->MedianAllreduceMs();
+  result.params_sha256 = learner_->ParamsSha256();
   return result;
 }
 
@@ -451,16 +575,39 @@ TrainResult Trainer::Finish() {
 
 // -----------------------------------------------------------------------------------------------
 TrainResult RunTraining(const TrainConfig& input, const TrainOptions& options) {
-  const TrainConfig cfg = ResolveTrainConfig(input, "");
-  Trainer trainer(cfg, options);
-  trainer.BeginEpisodes();
-  while (!trainer.Done()) {
-    trainer.CollectStep();
-    trainer.LogIfDue();
-    trainer.ProgressIfDue();
-    trainer.CheckpointIfDue();
+  TrainConfig cfg = ResolveTrainConfig(input, "");
+  std::unique_ptr<DistGroup> dist;
+  if (options.dist.enabled()) {
+    if (cfg.checkpoint.replay)
+      throw ConfigError(
+          "config: checkpoint.replay is not supported with several ranks (each rank's replay "
+          "shard starts empty on resume); set checkpoint.replay=false");
+    // Other ranks collect other episodes and sample other batches.
+    const int r = options.dist.rank;
+    if (r > 0) {
+      cfg.env.seed = Mix64(cfg.env.seed ^ (0x9e3779b97f4a7c15ULL * uint64_t(r)));
+      cfg.train.seed = Mix64(cfg.train.seed ^ (0xc2b2ae3d27d4eb4fULL * uint64_t(r)));
+      cfg.replay.seed = Mix64(cfg.replay.seed ^ (0x165667b19e3779f9ULL * uint64_t(r)));
+    }
+    dist = std::make_unique<DistGroup>(options.dist, cfg.dist.timeout_s);
   }
-  return trainer.Finish();
+  try {
+    Trainer trainer(cfg, options, dist.get());
+    trainer.BeginEpisodes();
+    while (!trainer.Done()) {
+      trainer.CollectStep();
+      trainer.LogIfDue();
+      trainer.ProgressIfDue();
+      trainer.CheckpointIfDue();
+    }
+    TrainResult result = trainer.Finish();
+    if (dist) dist->Finalize();
+    return result;
+  } catch (const std::exception& e) {
+    // The others name this rank and its reason instead of a bare lost connection.
+    if (dist) dist->ReportFailure(std::string(e.what()).substr(0, 300));
+    throw;
+  }
 }
 
 }  // namespace socnav

@@ -43,6 +43,7 @@
 #include "engine/takeover.h"
 #include "envs/batch_env.h"
 #include "learner/config.h"
+#include "learner/dist.h"
 
 namespace socnav {
 
@@ -155,7 +156,8 @@ struct TrainConfig : WorldConfig {
   CheckpointConfig checkpoint;
   ValidationConfig validation;
   GlobalPlannerConfig global;
-  DwaConfig dwa;  // for a `dwa` validation baseline
+  DwaConfig dwa;    // for a `dwa` validation baseline
+  DistConfig dist;  // data-parallel runs (learner/dist.h)
   TrainConfig() {
     env.split = "train";
     env.threads = 0;  // with learner.torch_threads: from train.threads (ResolveTrainConfig)
@@ -174,6 +176,7 @@ struct TrainConfig : WorldConfig {
     v.Field("validation", validation);
     v.Field("global", global);
     v.Field("dwa", dwa);
+    v.Field("dist", dist);
   }
 };
 
@@ -184,6 +187,8 @@ struct TrainOptions {
   double budget_minutes = -1;               // >= 0: overrides train.budget_minutes
   bool progress = true;                     // the progress line on stderr
   const std::atomic<bool>* stop = nullptr;  // set by a signal handler: checkpoint and return
+  // This process's rank in a data-parallel run (DistEnvFromEnvironment); world_size 1: alone.
+  DistEnv dist;
 };
 
 struct TrainResult {
@@ -194,6 +199,11 @@ struct TrainResult {
   // Rates once learning had started (the ratio holding), before the final checkpoint; 0 when
   // the run ended inside the warm-up.
   double steady_s = 0, steady_env_steps_per_s = 0, steady_updates_per_s = 0;
+  int world_size = 1, rank = 0;
+  int64_t local_episodes = 0;  // this rank's share of `episodes` (this session's, plus the
+                               // resumed count on rank 0)
+  double allreduce_ms = 0;     // median per update of the gradient all-reduces (0: one rank)
+  std::string params_sha256;   // of the final networks
 };
 
 // Validated copy with the derived values (global.mode "train", env.split "train", the name).

@@ -1,6 +1,7 @@
 # The `socnav` command, one file per subcommand, built twice:
 #   socnav        links no torch and starts in milliseconds; the commands that run a network
-#                 (train, average, bench learner|train) and any `sac:` planner re-exec
+#                 (train, average, export, checkpoint, bench learner|train) and any `sac:`
+#                 planner re-exec
 #   socnav-learn  beside it: the same commands with the learner (libtorch) linked in.
 set(socnav_commands
   cmd_maps.cc
@@ -17,7 +18,8 @@ set(socnav_commands
 add_library(socnav_commands OBJECT ${socnav_commands})
 target_link_libraries(socnav_commands PRIVATE socnav_engine CLI11::CLI11)
 
-add_executable(socnav-learn main.cc cmd_train.cc cmd_export.cc cmd_checkpoint.cc cmd_bench_learner.cc cmd_bench_train.cc)
+add_executable(socnav-learn main.cc cmd_train.cc cmd_export.cc cmd_checkpoint.cc
+  cmd_bench_learner.cc cmd_bench_train.cc)
 target_compile_definitions(socnav-learn PRIVATE SOCNAV_WITH_LEARNER)
 target_link_libraries(socnav-learn PRIVATE socnav_commands socnav_learner CLI11::CLI11)
 

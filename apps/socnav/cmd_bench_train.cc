@@ -2,6 +2,8 @@
 // end-to-end rates of a training run (learner/train.h): env steps collected per second while the
 // learner runs at the config's train.updates_per_step, and updates per second, measured from
 // the end of the warm-up. No validation, no periodic checkpoints, a temporary run folder.
+// With --nprocs N (or under torchrun/Slurm variables) the run is data-parallel (learner/dist.h):
+// rank 0 reports the run's rates, samples_per_s (updates x batch x ranks) and allreduce_ms.
 #include <unistd.h>
 
 #include <cstdio>
@@ -22,6 +24,7 @@ struct BenchTrainArgs {
   int64_t replay = 200000;
   bool json = false;
   std::string scenes;  // any scene argument; "" keeps the config's env.scenes
+  int nprocs = 0;      // > 0: this many local ranks
 };
 
 int RunBenchTrain(const BenchTrainArgs& args) {
@@ -43,6 +46,12 @@ int RunBenchTrain(const BenchTrainArgs& args) {
   config.train.budget_minutes = args.seconds / 60.0;
   // A smaller replay than a real run's: the rates do not depend on it, the start-up time does.
   config.replay.capacity = std::min(config.replay.capacity, args.replay);
+  const DistEnv dist = DistEnvFromEnvironment();
+  if (args.nprocs > 0) {
+    if (dist.enabled()) throw UsageError("bench train: --nprocs inside a launched rank");
+    ResolveTrainConfig(config, config_path);  // refuse a bad config once, before the ranks
+    return LaunchLocalRanks(args.nprocs, config.dist.timeout_s + 15);
+  }
   config = ResolveTrainConfig(config, config_path);
 
   const std::filesystem::path dir =
@@ -51,6 +60,7 @@ int RunBenchTrain(const BenchTrainArgs& args) {
   TrainOptions options;
   options.out_dir = dir;
   options.progress = !args.json;
+  options.dist = dist;
   const StopSignals signals;
   options.stop = signals.flag();
   TrainResult r;
@@ -61,12 +71,16 @@ int RunBenchTrain(const BenchTrainArgs& args) {
     throw;
   }
   std::filesystem::remove_all(dir);
+  if (r.rank != 0) return r.stopped ? signals.ExitStatus() : 0;
   if (r.steady_s <= 0)
     throw UsageError("bench train: the run ended inside its warm-up; give more --seconds");
   nlohmann::json j;
   j["bench"] = "train";
   j["env_steps_per_s"] = r.steady_env_steps_per_s;
   j["updates_per_s"] = r.steady_updates_per_s;
+  j["samples_per_s"] = r.steady_updates_per_s * config.learner.batch_size * r.world_size;
+  j["world_size"] = r.world_size;
+  j["allreduce_ms"] = r.allreduce_ms;
   j["updates_per_step"] = config.train.updates_per_step;
   j["seconds"] = r.steady_s;
   j["env_steps"] = r.env_steps;
@@ -106,6 +120,8 @@ void AddBenchTrainCommand(CLI::App* bench, Runner* run) {
   cmd->add_option("--replay", args->replay,
                   "replay capacity, at most the config's (default 200000)");
   cmd->add_flag("--json", args->json, "one JSON object (env_steps_per_s, updates_per_s, ...)");
+  cmd->add_option("--nprocs", args->nprocs, "data-parallel: this many local ranks")
+      ->check(CLI::Range(1, 256));
   cmd->add_option("--scenes", args->scenes,
                   "scenes (as env.scenes: an iGibson name or PNG, a ROS map_server YAML, "
                   "proc:<seed>[:<size_m>], or a scene set); default the config's");

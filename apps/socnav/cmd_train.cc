@@ -1,5 +1,6 @@
 // `socnav train <config.yaml> [key=value ...] [--out DIR] [--budget-steps N]
-// [--budget-minutes M] [--resume] [--quiet]`: SAC training (learner/train.h), and
+// [--budget-minutes M] [--resume] [--quiet] [--nprocs N]`: SAC training (learner/train.h), on
+// N local ranks with --nprocs, or as one rank of a torchrun/Slurm launch (learner/dist.h), and
 // `socnav average CKPT... --out FILE`: weight averaging over checkpoints. Torch-free.
 #include <csignal>
 #include <cstdio>
@@ -19,6 +20,7 @@ struct TrainArgs {
   double budget_minutes = -1;
   bool resume = false, quiet = false;
   bool print_config = false;  // print the resolved config on stdout and run nothing
+  int nprocs = 0;             // > 0: start this many local ranks
 };
 
 int RunTrainCommand(const TrainArgs& args) {
@@ -37,6 +39,13 @@ int RunTrainCommand(const TrainArgs& args) {
     std::fputs(ConfigToYaml(config).c_str(), stdout);
     return 0;
   }
+  const DistEnv dist = DistEnvFromEnvironment();
+  if (args.nprocs > 0) {
+    // The config is checked once, above, before any rank starts.
+    if (dist.enabled())
+      throw UsageError("train: --nprocs inside a launched rank (RANK/WORLD_SIZE or SLURM_* set)");
+    return LaunchLocalRanks(args.nprocs, config.dist.timeout_s + 15);
+  }
 
   TrainOptions options;
   options.out_dir = args.out.empty() ? std::filesystem::path("runs") / config.train.name
@@ -45,15 +54,18 @@ int RunTrainCommand(const TrainArgs& args) {
   options.budget_steps = args.budget_steps;
   options.budget_minutes = args.budget_minutes;
   options.progress = !args.quiet;
+  options.dist = dist;
   const StopSignals signals;
   options.stop = signals.flag();
   const TrainResult result = RunTraining(config, options);
+  if (result.rank != 0) return result.stopped ? signals.ExitStatus() : 0;
 
   std::printf("train: %s: %lld env steps, %lld updates, %lld episodes; last checkpoint %s",
               options.out_dir.string().c_str(), (long long)result.env_steps,
               (long long)result.updates, (long long)result.episodes,
               result.last_checkpoint.string().c_str());
   if (result.best_val_sr >= 0) std::printf("; best validation SR %.1f%%", result.best_val_sr);
+  if (result.world_size > 1) std::printf("; %d ranks", result.world_size);
   std::printf("\n");
   if (result.stopped) {
     std::fprintf(stderr, "train: %s; checkpoint saved; add --resume to the same command to go on\n",
@@ -107,6 +119,10 @@ void AddTrainCommand(CLI::App& root, Runner* run) {
   cmd->add_flag("--resume", args->resume,
                 "continue the run in the folder from its last checkpoint");
   cmd->add_flag("--quiet", args->quiet, "no progress on stderr");
+  cmd->add_option("--nprocs", args->nprocs,
+                  "data-parallel: start this many ranks on this machine (127.0.0.1), each with "
+                  "its share of train.threads")
+      ->check(CLI::Range(1, 256));
   cmd->add_flag("--print-config", args->print_config,
                 "load and resolve the config, print it as YAML and run nothing (socnav sweep "
                 "checks its keys with it)");

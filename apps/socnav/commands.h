@@ -71,6 +71,7 @@ void AddRenderEpisodeCommand(CLI::App& root, Runner* run);
 void AddTrainCommand(CLI::App& root, Runner* run);
 void AddSweepCommand(CLI::App& root, Runner* run);
 void AddExportCommand(CLI::App& root, Runner* run);
+void AddCheckpointCommand(CLI::App& root, Runner* run);
 // The torch-free build (apps/socnav/learner_forward.cc): learner commands and `sac:` planners
 // re-exec socnav-learn with these arguments.
 void SetLearnerArgv(char** argv);

@@ -62,6 +62,10 @@ void AddExportCommand(CLI::App& root, Runner* run) {
                "write the actor-only policy of a checkpoint (what sac:<file> needs to act)", run);
 }
 
+void AddCheckpointCommand(CLI::App& root, Runner* run) {
+  AddForwarded(&root, "checkpoint", "inspect checkpoints and exported policies (info)", run);
+}
+
 void AddTrainCommand(CLI::App& root, Runner* run) {
   AddForwarded(&root, "average",
                "average the weights of checkpoints of one run into one (sac:<out> reads it)", run);

@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
   cli::AddTrainCommand(app, &run);
   cli::AddSweepCommand(app, &run);
   cli::AddExportCommand(app, &run);
+  cli::AddCheckpointCommand(app, &run);
 #ifdef SOCNAV_WITH_LEARNER
   // `sac:<checkpoint>` as a local planner (eval, rollout): the engine cannot see learner/.
   RegisterSacLocalPolicy();
