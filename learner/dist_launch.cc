@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <thread>
 #include <vector>
@@ -71,6 +72,10 @@ int LaunchLocalRanks(int nprocs, double grace_s) {
   if (nprocs < 1) throw UsageError("--nprocs: must be at least 1");
   const std::vector<std::string> args = ArgsWithoutNprocs();
   const int port = FreeLoopbackPort();
+  // The binary by its name (through /proc/self/exe every rank would be called "exe" in ps).
+  std::error_code ec;
+  std::string self = std::filesystem::read_symlink("/proc/self/exe", ec).string();
+  if (ec || self.empty()) self = "/proc/self/exe";
   struct sigaction sa {
   }, old_int{}, old_term{}, old_usr1{};
   sa.sa_handler = RecordSignal;
@@ -96,7 +101,7 @@ int LaunchLocalRanks(int nprocs, double grace_s) {
       std::vector<char*> argv;
       for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
       argv.push_back(nullptr);
-      ::execv("/proc/self/exe", argv.data());
+      ::execv(self.c_str(), argv.data());
       std::fprintf(stderr, "--nprocs: exec failed: %s\n", std::strerror(errno));
       ::_exit(127);
     }

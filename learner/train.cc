@@ -443,6 +443,10 @@ void Trainer::CheckRanksAgree() {
 void Trainer::SaveRankCheckpoint() {
   fs::create_directories(options_.out_dir);
   std::lock_guard<std::mutex> lk(locks_.learner);
+  auto& counters = learner_->counters();
+  counters["env_steps"] = env_steps_;
+  counters["episodes"] = episodes_total_;
+  counters["learn_steps"] = paced_->learn_steps();
   learner_->Save(options_.out_dir / ("rank" + std::to_string(rank_) + ".ckpt"));
 }
 

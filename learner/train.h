@@ -30,6 +30,12 @@
 // counters and the learning, not bit-for-bit the same trajectory. With train.synchronous the
 // updates run on the collecting thread and every checkpoint restarts the episodes the way a
 // resume does, so a resumed run (with its replay) continues exactly.
+//
+// Data parallelism (options.dist with world_size > 1, learner/dist.h): every rank runs this loop
+// on its own envs and replay shard and averages the gradients of every update with the others.
+// One all-reduce per batch step agrees on stopping; env steps, the budget and the intervals
+// count all ranks' steps; rank 0 alone owns the run folder; train.warmup_steps counts a rank's
+// own steps; checkpoint.replay is refused.
 #include <atomic>
 #include <cstdint>
 #include <filesystem>

@@ -98,11 +98,12 @@ int RunBenchTrain(const BenchTrainArgs& args) {
   } else {
     std::printf(
         "bench train: %.0f env steps/s and %.1f updates/s over %.1f s after the warm-up "
-        "(ratio %.3g, %d envs on %s, encoder %s, batch %d, %d env + %d torch threads%s)\n",
+        "(ratio %.3g, %d envs on %s, encoder %s, batch %d, %d env + %d torch threads%s; %d "
+        "rank%s)\n",
         r.steady_env_steps_per_s, r.steady_updates_per_s, r.steady_s, config.train.updates_per_step,
         config.train.num_envs, config.env.scenes.c_str(), config.learner.encoder.c_str(),
         config.learner.batch_size, config.env.threads, config.learner.torch_threads,
-        config.train.synchronous ? ", synchronous" : "");
+        config.train.synchronous ? ", synchronous" : "", r.world_size, r.world_size > 1 ? "s" : "");
   }
   return r.stopped ? signals.ExitStatus() : 0;
 }
