@@ -94,8 +94,14 @@ eval_one() {  # row local global
   local dir="$out/eval/$1"
   [ -f "$dir/summary.json" ] && return 0
   echo "table1: eval $1 ($2, global $3) -> $dir" >&2
-  nice -n "$nice_level" "$socnav" eval "$root/configs/eval/table1.yaml" eval.episodes="$episodes" \
-    "${eval_extra[@]}" --local "$2" --global "$3" --out "$dir" --quiet >>"$out/eval/$1.log" 2>&1
+  # From the repository root, so that the policy is named as a reader would name it.
+  (cd "$root" && nice -n "$nice_level" "$socnav" eval configs/eval/table1.yaml \
+    eval.episodes="$episodes" "${eval_extra[@]}" --local "$2" --global "$3" --out "$dir" \
+    --quiet >>"$out/eval/$1.log" 2>&1)
+}
+
+in_root() {  # a path under the repository root relative to it, any other as it is
+  case "$1" in "$root"/*) echo "${1#"$root"/}" ;; *) echo "$1" ;; esac
 }
 
 if [ "$stage" = eval ] || [ "$stage" = all ]; then
@@ -111,7 +117,7 @@ if [ "$stage" = eval ] || [ "$stage" = all ]; then
       if [ "${src:0:1}" = @ ]; then
         ((s == 0)) && pending+=("$row ${src:1} $global")  # deterministic: one run
       elif [ -f "$results/policies/$src-s$s.ckpt" ]; then
-        pending+=("$row-s$s sac:$results/policies/$src-s$s.ckpt $global")
+        pending+=("$row-s$s sac:$(in_root "$results/policies/$src-s$s.ckpt") $global")
       fi
     done
   done

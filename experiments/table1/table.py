@@ -39,6 +39,15 @@ HEADS = ("CoOp SR", "UnCoOp SR", "SR", "TS", "PSV", "CO", "TO")
 T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
 
 
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def in_root(local):
+    """sac:<path> with a path under the repository root written relative to it."""
+    prefix = "sac:" + ROOT + os.sep
+    return "sac:" + local[len(prefix):] if local.startswith(prefix) else local
+
+
 def figures(summary):
     pooled, mode = summary["pooled"], summary["by_mode"]
     return {
@@ -46,7 +55,7 @@ def figures(summary):
         "uncoop_sr": mode["uncoop"]["sr"] if "uncoop" in mode else None,
         "sr": pooled["sr"], "ts": pooled["ts"], "psv": pooled["psv"], "co": pooled["co"],
         "to": pooled["to"], "episodes": pooled["episodes"],
-        "local": summary["local"], "global": summary["global"],
+        "local": in_root(summary["local"]), "global": summary["global"],
     }
 
 
@@ -71,6 +80,20 @@ def collect(eval_dir, seeds, row):
     if not found and os.path.isfile(single):
         found.append((None, figures(json.load(open(single)))))
     return found
+
+
+def train_wall_s(run_dir):
+    """Wall-clock seconds of a training run over all its sessions (wall_s restarts on resume)."""
+    total, last = 0.0, 0.0
+    path = os.path.join(run_dir, "metrics.jsonl")
+    if not os.path.isfile(path):
+        return None
+    for line in open(path):
+        w = json.loads(line).get("wall_s", 0.0)
+        if w < last:
+            total += last
+        last = w
+    return total + last
 
 
 def cell(values, digits=2):
@@ -120,11 +143,20 @@ def main():
           "the 95 % interval over seeds (t-distribution); classical planners are deterministic "
           "and run once. SR, PSV, CO, TO in %, TS in steps (successful episodes).", ""]
     md += lines
+    walls = {}
+    if a.train and os.path.isdir(a.train):
+        for name in sorted(os.listdir(a.train)):
+            w = train_wall_s(os.path.join(a.train, name))
+            if w is not None and os.path.isfile(os.path.join(a.train, name, "done")):
+                walls[name] = round(w, 1)
+    if walls:
+        md += ["", f"Training: {len(walls)} finished runs, {sum(walls.values()) / 3600:.1f} h of "
+               "run time in all (summed over the runs; two ran at a time)."]
     if missing:
         md += ["", "Not evaluated yet: " + ", ".join(missing) + "."]
     write_atomic(os.path.join(a.out, "table1.md"), "\n".join(md) + "\n")
     write_atomic(os.path.join(a.out, "table1.json"),
-                 json.dumps({"rows": rows, "missing": missing}, indent=1, sort_keys=True) + "\n")
+                 json.dumps({"rows": rows, "missing": missing, "train_wall_s": walls}, indent=1, sort_keys=True) + "\n")
     print("\n".join(md))
 
 
