@@ -7,10 +7,13 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <mutex>
 #include <sstream>
+#include <system_error>
 #include <thread>
 #include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
@@ -41,6 +44,32 @@ std::string FirstLine(const std::exception& e) {
   std::string s = e.what();
   const size_t nl = s.find('\n');
   return nl == std::string::npos ? s : s.substr(0, nl);
+}
+
+// c10d's store clients read their socket on threads of their own, which throw
+// std::system_error when rank 0's store goes away (rank 0 died): std::terminate. In a process
+// with a group that is a lost rank 0, said in one line as every other failure is.
+std::atomic<std::terminate_handler> g_previous_terminate{nullptr};
+std::string g_rank_text;  // "rank 1 of 2", set before the handler is installed
+
+[[noreturn]] void OnTerminate() {
+  std::string what;
+  if (const std::exception_ptr e = std::current_exception()) {
+    try {
+      std::rethrow_exception(e);
+    } catch (const std::system_error& x) {
+      what = x.what();
+    } catch (...) {
+    }
+  }
+  if (!what.empty()) {
+    std::fprintf(stderr,
+                 "socnav: error: dist: %s: lost rank 0 (its store closed the connection: %s)\n",
+                 g_rank_text.c_str(), what.c_str());
+    std::_Exit(2);
+  }
+  if (auto prev = g_previous_terminate.load()) prev();
+  std::abort();
 }
 
 std::string HeartbeatKey(int rank) { return "socnav/hb/" + std::to_string(rank); }
@@ -164,6 +193,10 @@ std::vector<std::shared_ptr<::gloo::transport::Device>> GlooDevices(const DistEn
 DistGroup::DistGroup(const DistEnv& env, double timeout_s)
     : env_(env), impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
+  if (env.rank != 0 && !g_previous_terminate.load()) {
+    g_rank_text = "rank " + std::to_string(env.rank) + " of " + std::to_string(env.world_size);
+    g_previous_terminate = std::set_terminate(OnTerminate);
+  }
   m.timeout = Ms(int64_t(timeout_s * 1000));
   const std::string where = env.master_addr + ":" + std::to_string(env.master_port);
   try {
@@ -347,12 +380,24 @@ void DistGroup::ReportFailure(const std::string& what) {
 }
 
 void DistGroup::Finalize() {
+  Impl& m = *impl_;
   try {
-    impl_->store->add("socnav/finished", 1);
-    if (rank() != 0) return;
+    if (rank() != 0) {
+      // Close everything that talks to rank 0 before telling it: its store goes when it exits,
+      // and a c10d client still connected then would end this process.
+      m.quit = true;
+      if (m.heartbeat.joinable()) m.heartbeat.join();
+      m.grad.reset();
+      m.ctl.reset();
+      m.store->add("socnav/finished", 1);
+      m.store.reset();
+      return;
+    }
+    m.store->add("socnav/finished", 1);
     const auto t0 = Clock::now();
-    while (impl_->store->add("socnav/finished", 0) < size() && Clock::now() - t0 < impl_->timeout)
+    while (m.store->add("socnav/finished", 0) < size() && Clock::now() - t0 < m.timeout)
       std::this_thread::sleep_for(Ms(20));
+    std::this_thread::sleep_for(Ms(200));  // their last client closes after its add
   } catch (const std::exception&) {
   }
 }

@@ -58,7 +58,12 @@ int RunTrainCommand(const TrainArgs& args) {
   const StopSignals signals;
   options.stop = signals.flag();
   const TrainResult result = RunTraining(config, options);
-  if (result.rank != 0) return result.stopped ? signals.ExitStatus() : 0;
+  if (result.rank != 0) {
+    if (result.stopped)
+      std::fprintf(stderr, "train: rank %d: %s; rank 0 saved the checkpoint\n", result.rank,
+                   signals.Describe());
+    return result.stopped ? signals.ExitStatus() : 0;
+  }
 
   std::printf("train: %s: %lld env steps, %lld updates, %lld episodes; last checkpoint %s",
               options.out_dir.string().c_str(), (long long)result.env_steps,

@@ -153,6 +153,30 @@ TEST(DistCli, EnvLaunchedRanksAKilledRankStopsTheOtherThenResume) {
       << r.output;
 }
 
+// Rank 0 (the store's host) killed: the other rank says so in one line and exits 2 (c10d's
+// store clients would otherwise end it with std::terminate).
+TEST(DistCli, AKilledRankZeroStopsTheOtherWithAMessage) {
+  const fs::path dir = testing::TempDir("dist_kill0");
+  std::map<std::string, std::string> vars = {{"WORLD_SIZE", "2"},
+                                             {"LOCAL_WORLD_SIZE", "2"},
+                                             {"MASTER_ADDR", "127.0.0.1"},
+                                             {"MASTER_PORT", std::to_string(FreeLoopbackPort())}};
+  pid_t pids[2];
+  for (int r = 0; r < 2; ++r) {
+    vars["RANK"] = std::to_string(r);
+    pids[r] = Spawn(Tiny(dir / "run") + " --budget-steps 100000000", vars,
+                    dir / ("log" + std::to_string(r)));
+  }
+  ASSERT_TRUE(WaitForFile(dir / "run" / "metrics.jsonl", 90)) << ReadFile(dir / "log0");
+  kill(pids[0], SIGKILL);
+  WaitFor(pids[0], 5);
+  const int status = WaitFor(pids[1], 30);
+  const std::string log = ReadFile(dir / "log1");
+  EXPECT_EQ(status, 2) << log;
+  EXPECT_NE(log.find("dist: rank 1 of 2: lost rank 0"), std::string::npos) << log;
+  EXPECT_EQ(log.find("terminate called"), std::string::npos) << log;
+}
+
 // Slurm's variables (as srun sets them), the port derived from SLURM_JOB_ID.
 TEST(DistCli, SlurmVariablesLaunch) {
   const fs::path dir = testing::TempDir("dist_slurm");
