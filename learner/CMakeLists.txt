@@ -4,6 +4,7 @@ find_package(Torch REQUIRED)
 find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 of the parameters (checkpoint info)
 # Gloo (libgloo-dev), which Debian's libtorch_cpu links: c10d's ProcessGroupGloo needs its headers.
 find_library(GLOO_LIBRARY gloo REQUIRED)
+find_library(GLOG_LIBRARY glog REQUIRED)  # libgoogle-glog-dev (libtorch-dev's): c10d's logging
 add_library(socnav_learner
   replay.cc
   rays.cc
@@ -23,6 +24,6 @@ add_library(socnav_learner
 # c10d's Gloo header is empty unless USE_C10D_GLOO is defined (as torch's own build does).
 set_source_files_properties(dist.cc PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO)
 target_link_libraries(socnav_learner PUBLIC socnav_engine PRIVATE ${TORCH_LIBRARIES} ${GLOO_LIBRARY}
-  OpenSSL::Crypto ${CMAKE_DL_LIBS})
+  ${GLOG_LIBRARY} OpenSSL::Crypto ${CMAKE_DL_LIBS})
 # Torch's own flags (ABI, warnings) stay private to the library.
 target_compile_options(socnav_learner PRIVATE ${TORCH_CXX_FLAGS})

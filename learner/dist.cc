@@ -2,6 +2,7 @@
 // the c10d headers (Gloo's come from libgloo-dev).
 #include "learner/dist.h"
 
+#include <glog/logging.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -71,6 +72,17 @@ std::string g_rank_text;  // "rank 1 of 2", set before the handler is installed
   if (auto prev = g_previous_terminate.load()) prev();
   std::abort();
 }
+
+// c10d logs every failed connection attempt through glog (with a "logging before
+// InitGoogleLogging" banner) before we report the failure in one line: quiet while it lives.
+class QuietGlog {
+ public:
+  QuietGlog() : saved_(FLAGS_minloglevel) { FLAGS_minloglevel = google::GLOG_FATAL; }
+  ~QuietGlog() { FLAGS_minloglevel = saved_; }
+
+ private:
+  int saved_;
+};
 
 std::string HeartbeatKey(int rank) { return "socnav/hb/" + std::to_string(rank); }
 std::string FailureKey(int rank) { return "socnav/failed/" + std::to_string(rank); }
@@ -199,6 +211,7 @@ DistGroup::DistGroup(const DistEnv& env, double timeout_s)
   }
   m.timeout = Ms(int64_t(timeout_s * 1000));
   const std::string where = env.master_addr + ":" + std::to_string(env.master_port);
+  const QuietGlog quiet;
   try {
     m.store = Connect(env, true, m.timeout);
   } catch (const std::exception& e) {
@@ -241,6 +254,7 @@ DistGroup::~DistGroup() {
 
 // Names the rank that went away: a failure note in the store, else heartbeats that stopped.
 void DistGroup::Lost(const std::exception& e, const char* during) {
+  const QuietGlog quiet;
   std::string who;
   try {
     auto s = Connect(env_, false, Ms(3000));

@@ -14,7 +14,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-optuna python3-sklearn python3-matplotlib python3-pytest postgresql python3-psycopg2
   pybind11-dev python3-dev python3-numpy python3-torch
-  libgloo-dev libssl-dev slurm-wlm munge
+  libgloo-dev libgoogle-glog-dev libssl-dev slurm-wlm munge
 )
 missing=()
 for p in "${packages[@]}"; do
