@@ -321,8 +321,7 @@ TEST_F(TrainTest, SacLocalPolicyRefusesAnotherObservation) {
   const std::string memory = refusal("memory.steps", "50");
   EXPECT_NE(memory.find("vector_size is 26 in the checkpoint, 38 here"), std::string::npos)
       << memory;
-  EXPECT_NE(memory.find("sensor.memory.steps is 0 in the checkpoint, 50 here"),
-            std::string::npos);
+  EXPECT_NE(memory.find("sensor.memory.steps is 0 in the checkpoint, 50 here"), std::string::npos);
   // A checkpoint written before the settings were recorded is compared by its sizes only.
   BatchEnv env(SmallConfig(), 1);
   ObsSpec old = ObsSpecOf(env);
