@@ -105,6 +105,7 @@ def cell(values, digits=2):
 
 def write_atomic(path, text):
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), prefix=".tmp-")
+    os.chmod(tmp, 0o644)  # mkstemp makes it private
     with os.fdopen(fd, "w") as f:
         f.write(text)
     os.replace(tmp, path)
