@@ -71,11 +71,24 @@ job=$(SOCNAV="$socnav" sbatch --parsable --ntasks=2 --ntasks-per-node=2 --cpus-p
   --output="$tmp/job.out" "$repo/experiments/slurm/train.sbatch" \
   "$repo/configs/train/quick.yaml" "$out" "$@")
 echo "slurm_one_node: job $job submitted" >&2
+# REQUEUE=1: once the run has logged, the preemption warning (SIGUSR1 to the batch script), so
+# that the job checkpoints, requeues itself and resumes to completion.
+if [ "${REQUEUE:-0}" = 1 ]; then
+  for _ in $(seq 600); do [ -s "$out/metrics.jsonl" ] && break; sleep 0.2; done
+  scancel --signal=USR1 --batch "$job"
+  echo "slurm_one_node: sent SIGUSR1 to job $job" >&2
+  # Slurm holds a requeued job back for about two minutes; start it at once here.
+  for _ in $(seq 300); do
+    scontrol show job "$job" | grep -q "JobState=PENDING" && break
+    sleep 0.2
+  done
+  scontrol update JobId="$job" StartTime=now
+fi
 for _ in $(seq 600); do
   state=$(scontrol show job "$job" 2>/dev/null | grep -oE "JobState=[A-Z_]+" | cut -d= -f2)
   case "$state" in COMPLETED|FAILED|CANCELLED|TIMEOUT|NODE_FAIL|OUT_OF_MEMORY) break ;; esac
   sleep 0.5
 done
 cat "$tmp/job.out"
-echo "slurm_one_node: job $job $state" >&2
+echo "slurm_one_node: job $job $state, $(scontrol show job "$job" | grep -oE "Restarts=[0-9]+")" >&2
 [ "$state" = COMPLETED ] && grep -q "2 ranks (slurm)" "$tmp/job.out"

@@ -30,13 +30,14 @@ threads=$((${SLURM_CPUS_PER_TASK:-1} * ${SLURM_NTASKS_PER_NODE:-1}))
 
 requeue() {
   echo "train.sbatch: SIGUSR1 (preemption or time limit): checkpoint, then requeue" >&2
-  kill -TERM "$srun_pid" 2>/dev/null   # srun forwards it to every task
+  # To the tasks of the job's steps, not to srun (a signalled srun kills its tasks outright).
+  scancel --signal=TERM "$SLURM_JOB_ID"
   wait "$srun_pid"
   scontrol requeue "$SLURM_JOB_ID"
   exit 0
 }
 trap requeue USR1
-srun --kill-on-bad-exit=1 "$socnav" train "$config" "train.threads=$threads" "$@" \
+srun "$socnav" train "$config" "train.threads=$threads" "$@" \
   --out "$out" "${resume[@]}" &
 srun_pid=$!
 wait "$srun_pid"
