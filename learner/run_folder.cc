@@ -39,19 +39,23 @@ std::string RunFolder::CheckpointName(int64_t env_steps) {
 RunFolder::RunFolder(const fs::path& dir, bool resume)
     : dir_(dir.empty() ? throw UsageError("train: no output folder given") : dir),
       lock_(dir, "train") {
-  const fs::path latest = checkpoints() / kLatestFile;
-  const bool have_ckpt = fs::exists(latest);
-  if (have_ckpt && !resume)
-    throw UsageError(dir_.string() +
-                     ": holds a training run (checkpoints/latest); use --resume "
-                     "to continue it, or another --out");
-  if (resume && !have_ckpt)
-    throw UsageError(dir_.string() + ": nothing to resume (no checkpoints/latest)");
+  CheckResume(dir_, resume);
   if (!resume) return;
+  const fs::path latest = checkpoints() / kLatestFile;
   const std::string name = ReadFile(latest);
   resume_from_ = checkpoints() / name.substr(0, name.find_first_of("\r\n"));
   if (!fs::is_directory(resume_from_))
     throw InputError(latest.string(), "names " + resume_from_.string() + ", which does not exist");
+}
+
+void RunFolder::CheckResume(const fs::path& dir, bool resume) {
+  const bool have_ckpt = fs::exists(dir / "checkpoints" / kLatestFile);
+  if (have_ckpt && !resume)
+    throw UsageError(dir.string() +
+                     ": holds a training run (checkpoints/latest); use --resume "
+                     "to continue it, or another --out");
+  if (resume && !have_ckpt)
+    throw UsageError(dir.string() + ": nothing to resume (no checkpoints/latest)");
 }
 
 double RunFolder::RecordedBestSr() const {

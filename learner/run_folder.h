@@ -19,6 +19,8 @@ class RunFolder {
   // Locks `dir`. UsageError for a folder that holds checkpoints without `resume`, or nothing to
   // resume with it; InputError when checkpoints/latest names a missing folder.
   RunFolder(const std::filesystem::path& dir, bool resume);
+  // The same refusals without the lock: `--nprocs` checks before its ranks start.
+  static void CheckResume(const std::filesystem::path& dir, bool resume);
 
   const std::filesystem::path& dir() const { return dir_; }
   std::filesystem::path checkpoints() const { return dir_ / "checkpoints"; }

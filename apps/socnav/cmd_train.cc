@@ -7,6 +7,7 @@
 
 #include "apps/socnav/commands.h"
 #include "core/error.h"
+#include "learner/run_folder.h"
 #include "learner/sac.h"
 #include "learner/train.h"
 
@@ -39,17 +40,18 @@ int RunTrainCommand(const TrainArgs& args) {
     std::fputs(ConfigToYaml(config).c_str(), stdout);
     return 0;
   }
-  const DistEnv dist = DistEnvFromEnvironment();
-  if (args.nprocs > 0) {
-    // The config is checked once, above, before any rank starts.
-    if (dist.enabled())
-      throw UsageError("train: --nprocs inside a launched rank (RANK/WORLD_SIZE or SLURM_* set)");
-    return LaunchLocalRanks(args.nprocs, config.dist.timeout_s + 15);
-  }
-
   TrainOptions options;
   options.out_dir = args.out.empty() ? std::filesystem::path("runs") / config.train.name
                                      : std::filesystem::path(args.out);
+  const DistEnv dist = DistEnvFromEnvironment();
+  if (args.nprocs > 0) {
+    // The config and the run folder are checked once, here, before any rank starts.
+    if (dist.enabled())
+      throw UsageError("train: --nprocs inside a launched rank (RANK/WORLD_SIZE or SLURM_* set)");
+    RunFolder::CheckResume(options.out_dir, args.resume);
+    return LaunchLocalRanks(args.nprocs, config.dist.timeout_s + 15);
+  }
+
   options.resume = args.resume;
   options.budget_steps = args.budget_steps;
   options.budget_minutes = args.budget_minutes;

@@ -101,6 +101,11 @@ TEST(DistCli, NprocsSigtermCheckpointsAndResumeContinues) {
   EXPECT_GT(a["updates"].get<int64_t>(), 0);
   const int64_t steps = LatestSteps(out);
   EXPECT_EQ(steps % 8, 0);  // 2 ranks x 4 envs per batch step
+  // Without --resume: refused once, before any rank starts.
+  const auto again = RunCommand(Tiny(out) + " --nprocs 2 --budget-steps 800");
+  EXPECT_EQ(again.status, 2) << again.output;
+  EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
+  EXPECT_EQ(again.output.find("rank"), std::string::npos) << again.output;
   const auto r = RunCommand(Tiny(out) + " --nprocs 2 --quiet --resume --budget-steps " +
                             std::to_string(steps + 400));
   ASSERT_EQ(r.status, 0) << r.output;
