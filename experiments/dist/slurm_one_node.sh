@@ -33,7 +33,7 @@ SlurmctldHost=$host
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
-AuthInfo=socket=$tmp/munge/munge.socket
+AuthInfo=socket=$tmp/munge/munge.socket,cred_expire=10
 CredType=cred/munge
 SlurmctldPort=$(port)
 SlurmdPort=$(port)
@@ -77,12 +77,8 @@ if [ "${REQUEUE:-0}" = 1 ]; then
   for _ in $(seq 600); do [ -s "$out/metrics.jsonl" ] && break; sleep 0.2; done
   scancel --signal=USR1 --batch "$job"
   echo "slurm_one_node: sent SIGUSR1 to job $job" >&2
-  # Slurm holds a requeued job back for about two minutes; start it at once here.
-  for _ in $(seq 300); do
-    scontrol show job "$job" | grep -q "JobState=PENDING" && break
-    sleep 0.2
-  done
-  scontrol update JobId="$job" StartTime=now
+  # Slurm holds a requeued job back until the old credential expires: cred_expire (120 s by
+  # default, 10 s in this slurm.conf; starting it earlier fails with "credential revoked").
 fi
 for _ in $(seq 600); do
   state=$(scontrol show job "$job" 2>/dev/null | grep -oE "JobState=[A-Z_]+" | cut -d= -f2)
