@@ -166,9 +166,13 @@ bool SameValue(const std::string& a, const std::string& b) {
 void ApplyLocalPolicySensor(YAML::Node& root) {
   const std::string local =
       root["eval"] && root["eval"]["local"] ? root["eval"]["local"].as<std::string>() : "";
-  const std::string sensor = LocalPolicySensor(local);
-  if (sensor.empty()) return;
-  for (const auto& [key, value] : FlatSensor(sensor)) {
+  ApplyPolicySensor(root, LocalPolicySensor(local), local);
+}
+
+void ApplyPolicySensor(YAML::Node& root, const std::string& sensor_yaml,
+                       const std::string& policy) {
+  if (sensor_yaml.empty()) return;
+  for (const auto& [key, value] : FlatSensor(sensor_yaml)) {
     // Walk (and create) root.sensor.<key parts>; yaml-cpp nodes are handles into the tree.
     YAML::Node node = root["sensor"];
     std::string rest = key;
@@ -177,7 +181,7 @@ void ApplyLocalPolicySensor(YAML::Node& root) {
     YAML::Node leaf = node[rest];
     if (leaf.IsDefined() && leaf.IsScalar() && !SameValue(leaf.as<std::string>(), value))
       throw ConfigError("config: sensor." + key + " is " + leaf.as<std::string>() + " here but " +
-                        value + " in the policy " + local +
+                        value + " in the policy " + policy +
                         ", which was trained with it; drop the override (the policy's settings "
                         "are applied)");
     leaf = YAML::Load(value);

@@ -92,6 +92,9 @@ ResolvedEval ResolveEvalConfig(const EvalRunConfig& config);
 // value the tree sets itself (the file or a key=value override) that differs is refused, naming
 // the key. No-op for planners that record none.
 void ApplyLocalPolicySensor(YAML::Node& root);
+// The same for a policy's recorded sensor settings (YAML of the sensor section), named `policy`
+// in the refusal: how an env built for a given policy (Python's VectorEnv(policy=...)) is set.
+void ApplyPolicySensor(YAML::Node& root, const std::string& sensor_yaml, const std::string& policy);
 
 // The key index of episode i of (scene, peds): the scene name's hash in the high 32 bits, then
 // 12 bits of pedestrian count and 20 bits of i. Independent of the planners and of the mode,

@@ -190,8 +190,7 @@ class BatchEnv {
   int episode_steps(int env) const { return slots_[env].record.steps; }
   uint64_t episode_serial(int env) const { return slots_[env].serial; }
 
-  // Counters over the env's life.
-  int64_t total_steps() const { return total_steps_; }
+  // Episodes ended because their state went bad (NaN), over the env's life.
   int64_t broken_resets() const { return broken_resets_; }
 
   static constexpr int kMaxWaypoints = 256;
@@ -247,7 +246,7 @@ class BatchEnv {
   std::vector<uint8_t> local_maps_, ped_maps_, final_local_maps_, final_ped_maps_;
   std::vector<uint8_t> terminated_, truncated_, info_, done_, ended_now_;
   std::vector<EpisodeRecord> finished_, final_records_;
-  int64_t total_steps_ = 0, broken_resets_ = 0;
+  int64_t broken_resets_ = 0;
 };
 
 }  // namespace socnav

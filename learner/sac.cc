@@ -631,11 +631,12 @@ int64_t SacPolicy::num_parameters() const {
   return n;
 }
 
-std::unique_ptr<SacPolicy> SacPolicy::FromCheckpoint(const std::filesystem::path& path,
-                                                     const std::string& device) {
-  ParsedCheckpoint p = ParseCheckpoint(ReadFile(path), path.string());
+namespace {
+// The encoder and actor of a parsed checkpoint (`device` "": its own), ready to act.
+std::unique_ptr<SacPolicy::Impl> LoadPolicyImpl(ParsedCheckpoint p, const std::string& device,
+                                                const std::filesystem::path& path) {
   if (!device.empty()) p.config.device = device;
-  auto impl = std::make_unique<Impl>(p.config, p.spec);
+  auto impl = std::make_unique<SacPolicy::Impl>(p.config, p.spec);
   try {
     torch::serialize::InputArchive archive, enc, act;
     std::istringstream in(p.payload);
@@ -650,20 +651,27 @@ std::unique_ptr<SacPolicy> SacPolicy::FromCheckpoint(const std::filesystem::path
     throw InputError(path.string(),
                      std::string("bad checkpoint payload: ") + e.what_without_backtrace());
   }
-  return std::unique_ptr<SacPolicy>(new SacPolicy(std::move(impl)));
+  return impl;
+}
+}  // namespace
+
+std::unique_ptr<SacPolicy> SacPolicy::FromCheckpoint(const std::filesystem::path& path,
+                                                     const std::string& device) {
+  return std::unique_ptr<SacPolicy>(
+      new SacPolicy(LoadPolicyImpl(ParseCheckpoint(ReadFile(path), path.string()), device, path)));
 }
 
 void ExportPolicy(const std::filesystem::path& checkpoint, const std::filesystem::path& out) {
-  ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
-  const std::unique_ptr<SacPolicy> policy = SacPolicy::FromCheckpoint(checkpoint, "cpu");
+  const ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
+  const std::unique_ptr<SacPolicy::Impl> impl = LoadPolicyImpl(p, "cpu", checkpoint);
   torch::serialize::OutputArchive archive;
   auto put = [&](const char* key, nn::Module& m) {
     torch::serialize::OutputArchive sub;
     m.save(sub);
     archive.write(key, sub);
   };
-  if (policy->impl_->encoder->has_weights()) put("encoder", *policy->impl_->encoder);
-  put("actor", *policy->impl_->actor);
+  if (impl->encoder->has_weights()) put("encoder", *impl->encoder);
+  put("actor", *impl->actor);
   std::ostringstream payload;
   archive.save_to(payload);
   // The header keeps what describes the policy (config, observation, counters); the optimiser

@@ -90,7 +90,6 @@ class SacPolicy {
  private:
   explicit SacPolicy(std::unique_ptr<Impl> impl);
   friend class SacLearner;
-  friend void ExportPolicy(const std::filesystem::path&, const std::filesystem::path&);
   std::unique_ptr<Impl> impl_;
 };
 

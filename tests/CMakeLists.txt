@@ -43,17 +43,25 @@ foreach(t test_cli test_dist test_dist_slow)
   endif()
 endforeach()
 
-# `socnav sweep` (apps/sweep/): the pytest files in tests/sweep/, run by Debian's /usr/bin/python3
-# (python3-optuna, python3-pytest), one CTest test per file so that `ctest -j` runs them side by
-# side; SOCNAV names the binary under test.
-file(GLOB sweep_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/test_*.py)
-foreach(test_file ${sweep_tests})
-  get_filename_component(test_name ${test_file} NAME_WE)
-  add_test(NAME sweep_${test_name}
-           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${test_file})
-  set_tests_properties(sweep_${test_name} PROPERTIES LABELS integration TIMEOUT 600
-    ENVIRONMENT "SOCNAV=$<TARGET_FILE:socnav>;OPENBLAS_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1")
-endforeach()
+# pytest files run by Debian's /usr/bin/python3, one CTest test per file (named <prefix>_<file>)
+# so that `ctest -j` runs them side by side.
+function(add_pytest_files prefix folder label timeout environment)
+  file(GLOB files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.py)
+  foreach(test_file ${files})
+    get_filename_component(test_name ${test_file} NAME_WE)
+    add_test(NAME ${prefix}_${test_name}
+             COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${test_file})
+    set_tests_properties(${prefix}_${test_name} PROPERTIES LABELS ${label} TIMEOUT ${timeout}
+      ENVIRONMENT "${environment}")
+  endforeach()
+endfunction()
+
+# `socnav sweep` (apps/sweep/; python3-optuna, python3-pytest); SOCNAV names the binary under
+# test.
+add_pytest_files(sweep sweep integration 600
+  "SOCNAV=$<TARGET_FILE:socnav>;OPENBLAS_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1")
+# The analysis scripts under experiments/ (table1/table.py, ...), on made-up inputs.
+add_pytest_files(experiments experiments unit 120 "PYTHONDONTWRITEBYTECODE=1")
 
 # Google Benchmark kernels (not run by ctest): build/tests/bench_kernels --benchmark_filter=...
 find_package(benchmark REQUIRED)

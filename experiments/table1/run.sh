@@ -57,6 +57,8 @@ run_jobs() {  # function, then one job per argument ("arg1 arg2 ..."), $jobs at 
 train_one() {  # name preset seed
   local dir="$out/train/$1-s$3"
   [ -f "$dir/done" ] && return 0
+  # A run whose policy is already exported (committed) is not trained again.
+  [ -f "$results/policies/$1-s$3.ckpt" ] && return 0
   local resume=()
   [ -f "$dir/checkpoints/latest" ] && resume=(--resume)
   echo "table1: train $1 seed $3 -> $dir" >&2
@@ -109,8 +111,9 @@ if [ "$stage" = eval ] || [ "$stage" = all ]; then
   for ((s = 0; s < seeds; s++)); do
     for r in "${rows[@]}"; do
       name="${r%%:*}" run="$out/train/${r%%:*}-s$s" policy="$results/policies/${r%%:*}-s$s.ckpt"
+      [ -f "$policy" ] && continue
       [ -f "$run/done" ] || { echo "table1: $name seed $s is not trained yet; skipped" >&2; continue; }
-      [ -f "$policy" ] || "$socnav" export "$run" --out "$policy" >&2
+      "$socnav" export "$run" --out "$policy" >&2
     done
     for e in "${eval_rows[@]}"; do
       IFS=: read -r row src global <<<"$e"

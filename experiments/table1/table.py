@@ -39,6 +39,24 @@ HEADS = ("CoOp SR", "UnCoOp SR", "SR", "TS", "PSV", "CO", "TO")
 T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
 
 
+# The paper's claims, as differences between rows (first minus second), and the training run
+# each learned row evaluates: rows from the same runs are compared seed by seed (paired), others
+# as independent samples (Welch).
+COMPARISONS = (
+    ("rrl-ppp", "rrl-astar", "RRL+PPP ≥ RRL+A*"),
+    ("rrl-astar", "rrl", "RRL+A* > RRL"),
+    ("rrl", "rl-baseline", "RRL > RL baseline"),
+    ("rrl-prime-ppp", "rrl", "replanning's gain for RRL (PPP at evaluation)"),
+    ("rrl-prime-astar", "rrl", "replanning's gain for RRL (A* at evaluation)"),
+    ("rrl-ppp", "rrl-prime-ppp", "PPP during training (against PPP at evaluation only)"),
+    ("rl-baseline-ppp", "rl-baseline", "replanning's gain for the RL baseline"),
+    ("memory-ppp", "rrl-prime-ppp", "ours: rrl_memory+PPP against RRL′+PPP"),
+)
+RUN_OF = {"rrl-ppp": "rrl-ppp", "rrl-astar": "rrl-astar", "rrl": "rrl", "rl-baseline":
+          "rl-baseline", "rrl-prime-ppp": "rrl", "rl-baseline-ppp": "rl-baseline",
+          "rrl-prime-astar": "rrl", "memory": "memory", "memory-ppp": "memory"}
+
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
@@ -67,6 +85,58 @@ def mean_interval(values):
         return m, None
     sd = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
     return m, T975.get(n - 1, 1.96) * sd / math.sqrt(n)
+
+
+def t975(df):
+    return T975.get(int(df), 1.96) if df >= 1 else T975[1]
+
+
+def difference(a, b, paired):
+    """Mean of a minus mean of b with the half-width of its 95 % interval: over the seeds'
+    differences when paired, else Welch's (a classical row, one value, adds no variance).
+    a and b map seed (None for a classical row) to a value. None when there is too little."""
+    if paired:
+        d = [a[s] - b[s] for s in a if s in b]
+        if len(d) < 2:
+            return None
+        return mean_interval(d)
+    va, vb = list(a.values()), list(b.values())
+    if len(va) + len(vb) < 3 or min(len(va), len(vb)) < 1:
+        return None
+    ma, mb = sum(va) / len(va), sum(vb) / len(vb)
+    var = [(sum((v - m) ** 2 for v in x) / (len(x) - 1)) / len(x) if len(x) > 1 else 0.0
+           for x, m in ((va, ma), (vb, mb))]
+    se2 = var[0] + var[1]
+    if se2 == 0:
+        return ma - mb, 0.0
+    df = se2 ** 2 / sum(v ** 2 / (len(x) - 1) for v, x in zip(var, (va, vb)) if len(x) > 1)
+    return ma - mb, t975(df) * math.sqrt(se2)
+
+
+def compare(rows):
+    """The COMPARISONS on SR, PSV and CO: (markdown lines, json records)."""
+    lines = ["| claim | rows | ΔSR | ΔPSV | ΔCO | n |", "|---|---|---|---|---|---|"]
+    records = []
+    for first, second, claim in COMPARISONS:
+        if first not in rows or second not in rows:
+            continue
+        runs = [{r["seed"]: r for r in rows[x]["runs"]} for x in (first, second)]
+        paired = RUN_OF.get(first) is not None and RUN_OF.get(first) == RUN_OF.get(second)
+        rec = {"claim": claim, "first": first, "second": second, "paired": paired}
+        cells = []
+        for m in ("sr", "psv", "co"):
+            d = difference(*({s: r[m] for s, r in x.items()} for x in runs), paired)
+            rec[m] = None if d is None else {"diff": round(d[0], 4), "half_width":
+                                             None if d[1] is None else round(d[1], 4)}
+            if d is None or d[1] is None:
+                cells.append("–")
+            else:  # * where the interval leaves out 0: a difference the seeds resolve
+                cells.append(f"{d[0]:+.2f} ± {d[1]:.2f}" + (" *" if abs(d[0]) > d[1] else ""))
+        n = "/".join(str(len(x)) for x in runs)
+        lines.append(f"| {claim} | {rows[first]['label']} − {rows[second]['label']} | "
+                     + " | ".join(cells) + f" | {n}{' paired' if paired else ''} |")
+        records.append(rec)
+    return lines, records
 
 
 def collect(eval_dir, seeds, row):
@@ -150,14 +220,27 @@ def main():
             w = train_wall_s(os.path.join(a.train, name))
             if w is not None and os.path.isfile(os.path.join(a.train, name, "done")):
                 walls[name] = round(w, 1)
+    # A run trained in an earlier session whose folder is gone keeps its recorded time.
+    previous = os.path.join(a.out, "table1.json")
+    if os.path.isfile(previous):
+        for name, w in json.load(open(previous)).get("train_wall_s", {}).items():
+            walls.setdefault(name, w)
     if walls:
         md += ["", f"Training: {len(walls)} finished runs, {sum(walls.values()) / 3600:.1f} h of "
-               "run time in all (summed over the runs; two ran at a time)."]
+               "run time in all (summed over the runs, which ran one or two at a time)."]
+    diff_lines, diffs = compare(rows)
+    if len(diff_lines) > 2:
+        md += ["", "## The paper's ordering on our protocol", "",
+               "Differences of means (first row minus second; points of SR, PSV, CO) with the "
+               "half-width of the 95 % interval over training seeds: paired by seed where both "
+               "rows evaluate the same training runs, else Welch's. * marks an interval that "
+               "leaves out 0.", ""] + diff_lines
     if missing:
         md += ["", "Not evaluated yet: " + ", ".join(missing) + "."]
     write_atomic(os.path.join(a.out, "table1.md"), "\n".join(md) + "\n")
     write_atomic(os.path.join(a.out, "table1.json"),
-                 json.dumps({"rows": rows, "missing": missing, "train_wall_s": walls}, indent=1, sort_keys=True) + "\n")
+                 json.dumps({"rows": rows, "missing": missing, "train_wall_s": walls,
+                             "differences": diffs}, indent=1, sort_keys=True) + "\n")
     print("\n".join(md))
 
 

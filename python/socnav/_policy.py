@@ -34,6 +34,11 @@ class Policy:
         return self._policy.spec
 
     @property
+    def name(self):
+        """"sac:<checkpoint>" (or "sac-sample:..."), as `socnav eval --local` names it."""
+        return self._policy.name
+
+    @property
     def encoder(self):
         return self._policy.encoder
 

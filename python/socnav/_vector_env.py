@@ -15,7 +15,10 @@ class VectorEnv:
                used instead of the config's scene set (env.scenes / env.split);
     copy:      False (default): observations, rewards, flags and infos arrays are read-only
                views onto buffers the next step() or reset() overwrites; True: copies.
-    autoreset_mode: "same_step" (default, the engine's) or "disabled".
+    autoreset_mode: "same_step" (default, the engine's) or "disabled";
+    policy:    a socnav.Policy (or a checkpoint path) whose recorded sensor.* settings the env
+               takes, as `socnav eval --local sac:` does: no need to repeat them; an override
+               or config value that contradicts them is refused (socnav.ConfigError).
 
     Same-step autoreset (metadata["autoreset_mode"] == "same_step", Gymnasium 1.1's name): an env
     that ends in step() is reset within that step, so the returned observation is the new
@@ -30,15 +33,21 @@ class VectorEnv:
     render_mode = None
 
     def __init__(self, config=None, num_envs=64, threads=0, overrides=None, maps=None,
-                 copy=False, autoreset_mode="same_step"):
+                 copy=False, autoreset_mode="same_step", policy=None):
         if autoreset_mode not in ("same_step", "disabled"):
             raise ValueError(f"autoreset_mode: {autoreset_mode!r} is not one of: same_step, "
                              "disabled (the engine has no next-step autoreset)")
         self.metadata = {"autoreset_mode": autoreset_mode, "render_modes": []}
+        sensor, name = "", ""
+        if policy is not None:
+            from ._policy import Policy
+            if not isinstance(policy, Policy):
+                policy = Policy(policy)
+            sensor, name = policy.spec[2], policy.name
         self._env = _core.BatchEnv(
             "" if config is None else str(config), override_list(overrides), int(num_envs),
             int(threads), [str(m) for m in (maps or [])], bool(copy),
-            autoreset_mode == "same_step")
+            autoreset_mode == "same_step", sensor, name)
         self.num_envs = self._env.num_envs
         self.copy = bool(copy)
         v, c = self._env.vector_size, self._env.map_cells

@@ -61,8 +61,10 @@ YAML::Node LoadRoot(const std::string& path, const std::vector<std::string>& ove
 
 }  // namespace
 
-WorldConfig LoadWorldConfig(const std::string& path, const std::vector<std::string>& overrides) {
-  const YAML::Node root = LoadRoot(path, overrides);
+WorldConfig LoadWorldConfig(const std::string& path, const std::vector<std::string>& overrides,
+                            const std::string& policy_sensor, const std::string& policy) {
+  YAML::Node root = LoadRoot(path, overrides);
+  ApplyPolicySensor(root, policy_sensor, policy);
   if (HasAny(root, {"learner", "replay", "train", "checkpoint", "validation"}))
     return ConfigFromYaml<TrainConfig>(root);
   if (HasAny(root, {"eval"})) return ResolveEvalConfig(ConfigFromYaml<EvalRunConfig>(root)).config;
@@ -77,6 +79,7 @@ pyb::object Evaluate(const std::string& config_path, const std::string& local,
   // As `socnav eval --local L --global G`: the arguments win over the file and the overrides.
   if (!local.empty()) root["eval"]["local"] = local;
   if (!global.empty()) root["global"]["planner"] = global;
+  ApplyLocalPolicySensor(root);
   const EvalRunConfig config = ConfigFromYaml<EvalRunConfig>(root);
   EvalOptions options;
   options.force = force;

@@ -19,7 +19,10 @@ void DefineCommon(pybind11::module_& m);
 // The world sections of a config file ("" = the defaults) with `key.sub=value` overrides. A
 // train config (learner/train/... sections) gives its world (env.split train, its crowd); an
 // eval config the world its evaluation runs (ResolveEvalConfig: its scene set and split).
-WorldConfig LoadWorldConfig(const std::string& path, const std::vector<std::string>& overrides);
+// `policy_sensor` (a policy's recorded sensor settings, named `policy`) is applied as
+// `socnav eval --local sac:` applies a checkpoint's (ApplyPolicySensor).
+WorldConfig LoadWorldConfig(const std::string& path, const std::vector<std::string>& overrides,
+                            const std::string& policy_sensor = "", const std::string& policy = "");
 
 // `socnav eval` in-process: summary.json's content as a Python dict. `out` "" evaluates into a
 // temporary folder that is removed afterwards. Releases the GIL while it runs.

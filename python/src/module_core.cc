@@ -133,8 +133,9 @@ struct FinalInfo {
 class PyBatchEnv {
  public:
   PyBatchEnv(const std::string& config, const std::vector<std::string>& overrides, int num_envs,
-             int threads, const std::vector<std::string>& maps, bool copy, bool auto_reset)
-      : config_(LoadWorldConfig(config, overrides)),
+             int threads, const std::vector<std::string>& maps, bool copy, bool auto_reset,
+             const std::string& policy_sensor, const std::string& policy)
+      : config_(LoadWorldConfig(config, overrides, policy_sensor, policy)),
         maps_(maps),
         copy_(copy),
         auto_reset_(auto_reset) {
@@ -354,9 +355,11 @@ PYBIND11_MODULE(_core, m) {
   socnav::py::DefineCommon(m);
   pyb::class_<PyBatchEnv>(m, "BatchEnv")
       .def(pyb::init<const std::string&, const std::vector<std::string>&, int, int,
-                     const std::vector<std::string>&, bool, bool>(),
+                     const std::vector<std::string>&, bool, bool, const std::string&,
+                     const std::string&>(),
            pyb::arg("config"), pyb::arg("overrides"), pyb::arg("num_envs"), pyb::arg("threads"),
-           pyb::arg("maps"), pyb::arg("copy"), pyb::arg("auto_reset"))
+           pyb::arg("maps"), pyb::arg("copy"), pyb::arg("auto_reset"),
+           pyb::arg("policy_sensor") = "", pyb::arg("policy") = "")
       .def("reset", &PyBatchEnv::Reset, pyb::arg("seed") = pyb::none(),
            pyb::arg("mask") = pyb::none())
       .def("step", &PyBatchEnv::Step, pyb::arg("actions"))

@@ -40,8 +40,10 @@ class PyPolicy {
     const std::string diff =
         ObservationMismatch(policy_->spec(), ObsSpec(map_cells, vector_size, sensor_yaml));
     if (!diff.empty())
-      throw ConfigError(name_ + ": the checkpoint was trained on another observation (" + diff +
-                        "); pass the sensor.* settings it was trained with");
+      throw ConfigError(
+          name_ + ": the checkpoint was trained on another observation (" + diff +
+          "); build the env with VectorEnv(policy=...) or pass the sensor.* settings it was "
+          "trained with");
   }
 
   pyb::array_t<float> Act(const pyb::dict& obs, std::optional<bool> sample) {

@@ -62,7 +62,9 @@ TEST(CrowdCli, WritesTrajectories) {
     EXPECT_EQ(agent, rows % 3);
     EXPECT_LE(std::hypot(vx, vy), 2.0 + 1e-5);
     if (agent == 0 && step == 1) x0 = x;
-    if (agent == 0 && step == 40) EXPECT_GT(x, x0 + 5.0);  // agent 0 heads for its goal
+    if (agent == 0 && step == 40) {
+      EXPECT_GT(x, x0 + 5.0);  // agent 0 heads for its goal
+    }
     last_step = step;
     ++rows;
   }

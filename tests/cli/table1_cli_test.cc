@@ -68,6 +68,17 @@ TEST(Table1Cli, RegeneratesEveryRowAndEachPolicyReproducesItsRow) {
   EXPECT_EQ(resumed.output.find("table1: train"), std::string::npos) << resumed.output;
   EXPECT_EQ(resumed.output.find("table1: eval"), std::string::npos) << resumed.output;
   EXPECT_EQ(ReadJson(out / "results" / "table1.json"), table);
+
+  // A run whose folder is gone (an earlier machine's) but whose policy is committed is not
+  // trained again; its rows are evaluated from the policy, to the same figures and wall time.
+  fs::remove_all(out / "train" / "rrl-s0");
+  fs::remove_all(out / "eval" / "rrl-s0");
+  const auto from_policy = RunCommand(command);
+  ASSERT_EQ(from_policy.status, 0) << from_policy.output;
+  EXPECT_EQ(from_policy.output.find("table1: train"), std::string::npos) << from_policy.output;
+  EXPECT_NE(from_policy.output.find("table1: eval rrl-s0 "), std::string::npos)
+      << from_policy.output;
+  EXPECT_EQ(ReadJson(out / "results" / "table1.json"), table);
 }
 
 }  // namespace

@@ -15,18 +15,29 @@ QUICK_TRAIN = os.path.join(SOURCE, "configs", "train", "quick.yaml")
 QUICK_EVAL = os.path.join(SOURCE, "configs", "eval", "quick.yaml")
 
 
-@pytest.fixture(scope="module")
-def checkpoint(socnav_binary, tmp_path_factory):
-    """The quick preset made tiny (as tests/cli/train_cli_test.cc does): 400 env steps."""
-    out = tmp_path_factory.mktemp("train") / "run"
+def train_tiny(socnav_binary, out, *overrides):
+    """The quick preset made tiny (as tests/cli/train_cli_test.cc does): 400 env steps; the path
+    of its best checkpoint."""
     subprocess.run([socnav_binary, "train", QUICK_TRAIN, "learner.encoder=vector",
                     "learner.hidden=[32,32]", "learner.batch_size=32", "replay.capacity=4000",
                     "train.num_envs=4", "train.warmup_steps=200", "train.log_interval=200",
                     "checkpoint.interval_steps=400", "validation.interval_steps=400",
                     "validation.episodes=1", "validation.num_envs=2", "episode.max_steps=60",
-                    "--out", str(out), "--budget-steps", "400"],
+                    *overrides, "--out", str(out), "--budget-steps", "400"],
                    check=True, capture_output=True)
     return str(out / "checkpoints" / "best.ckpt")
+
+
+@pytest.fixture(scope="module")
+def checkpoint(socnav_binary, tmp_path_factory):
+    return train_tiny(socnav_binary, tmp_path_factory.mktemp("train") / "run")
+
+
+@pytest.fixture(scope="module")
+def narrow_checkpoint(socnav_binary, tmp_path_factory):
+    """A tiny run with a non-default sensor (a 180-degree field of view)."""
+    return train_tiny(socnav_binary, tmp_path_factory.mktemp("train-narrow") / "run",
+                      "sensor.fov_deg=180")
 
 
 def test_policy_acts_on_the_env_batch(checkpoint):
@@ -74,8 +85,10 @@ def test_policy_refuses_another_observation_and_bad_input(checkpoint, tmp_path):
         socnav.Policy(junk)
 
 
-def test_evaluate_sac_equals_socnav_eval(checkpoint, socnav_binary, tmp_path):
-    local = "sac:" + checkpoint
+# The narrow checkpoint's sensor differs from the defaults: both ways apply its settings.
+@pytest.mark.parametrize("trained", ["checkpoint", "narrow_checkpoint"])
+def test_evaluate_sac_equals_socnav_eval(trained, request, socnav_binary, tmp_path):
+    local = "sac:" + request.getfixturevalue(trained)
     subprocess.run([socnav_binary, "eval", QUICK_EVAL, "episode.max_steps=60", "--episodes", "1",
                     "--local", local, "--global", "none", "--quiet", "--out",
                     str(tmp_path / "cli")], check=True, capture_output=True)
@@ -91,3 +104,21 @@ def test_policy_is_loaded_lazily():
             "socnav.learner_module(); print('socnav._learner' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "True"]
+
+
+def test_env_takes_the_policys_sensor_settings(narrow_checkpoint):
+    with socnav.VectorEnv(num_envs=2, threads=1) as plain:
+        with pytest.raises(socnav.ConfigError, match="fov_deg"):
+            socnav.Policy(narrow_checkpoint, env=plain)
+    policy = socnav.Policy(narrow_checkpoint)
+    for given in (policy, narrow_checkpoint):
+        with socnav.VectorEnv(num_envs=2, threads=1, policy=given) as env:
+            assert "fov_deg: 180" in env._env.sensor_yaml
+            policy.check(env)
+            obs, _ = env.reset(seed=1)
+            assert policy(obs).shape == (2, 2)
+    # An override that agrees is fine; one that contradicts is refused, naming the key.
+    with socnav.VectorEnv(num_envs=1, threads=1, policy=policy, overrides={"sensor.fov_deg": 180}):
+        pass
+    with pytest.raises(socnav.ConfigError, match="sensor.fov_deg is 90 here but 180 in the policy"):
+        socnav.VectorEnv(num_envs=1, threads=1, policy=policy, overrides={"sensor.fov_deg": 90})
