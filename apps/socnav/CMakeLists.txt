@@ -15,7 +15,14 @@ set(socnav_commands
   cmd_bench_dwa.cc
   cmd_sweep.cc
 )
-add_library(socnav_commands OBJECT ${socnav_commands})
+# The commit the binaries are built from (socnav --version), refreshed at every build.
+set(version_cc ${CMAKE_CURRENT_BINARY_DIR}/version.cc)
+add_custom_target(socnav_version_file
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${version_cc}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/version.cmake
+  BYPRODUCTS ${version_cc} VERBATIM)
+add_library(socnav_commands OBJECT ${socnav_commands} ${version_cc})
+add_dependencies(socnav_commands socnav_version_file)
 target_link_libraries(socnav_commands PRIVATE socnav_engine CLI11::CLI11)
 
 add_executable(socnav-learn main.cc cmd_train.cc cmd_export.cc cmd_checkpoint.cc

@@ -116,11 +116,14 @@ void EnsureThreadEnvironment(int argc, char** argv) {
   if (changed) execv("/proc/self/exe", argv);  // on failure, go on with the defaults
 }
 
+extern const char* const kSocnavVersion;  // git describe of the tree (version.cmake)
+
 int main(int argc, char** argv) {
   using namespace socnav;
   EnsureThreadEnvironment(argc, argv);
   CLI::App app{"socnav: a batched engine for social-navigation training and evaluation"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("socnav ") + kSocnavVersion);
   cli::Runner run;
   cli::AddMapsCommands(app, &run);
   cli::AddPlanCommand(app, &run);

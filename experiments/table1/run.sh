@@ -66,7 +66,7 @@ train_one() {  # name preset seed
     env.seed="$3" learner.seed="$3" train.seed="$3" replay.seed="$3" train.budget_minutes=0 \
     "${extra[@]}" --budget-steps "$budget" --out "$dir" --quiet "${resume[@]}" \
     >>"$out/train/$1-s$3.log" 2>&1
-  git -C "$root" rev-parse HEAD >"$dir/commit" 2>/dev/null || true
+  "$socnav" --version >"$dir/version" 2>/dev/null || true  # the binary's commit, not the tree's
   touch "$dir/done"
 }
 

@@ -51,6 +51,11 @@ TEST(Table1Cli, RegeneratesEveryRowAndEachPolicyReproducesItsRow) {
                                                    "checkpoints" / "best.ckpt"));
   }
 
+  // Each run records the binary that trained it (socnav --version: socnav <commit>[-dirty]).
+  const std::string version = ReadFile(out / "train" / "rrl-s0" / "version");
+  EXPECT_EQ(version.rfind("socnav ", 0), 0u) << version;
+  EXPECT_EQ(version, RunCommand(kBin + " --version").output);
+
   // A committed policy reproduces its row: the memory policy needs no sensor override.
   const auto again = RunCommand(kBin + " eval " + kSrc + "/configs/eval/table1.yaml" +
                                 " eval.episodes=1 episode.max_steps=40 eval.peds=[3] --local sac:" +
