@@ -8,10 +8,16 @@
 #   build/apps/socnav/socnav sweep experiments/sweeps/rrl-memory-lr-ratio.yaml \
 #     --out runs/sweeps/rrl-memory-lr-ratio --status
 #
-# About 4 hours on this 2-core machine (2 trials at a time). Then copy summary.md, the two PNGs
-# and best.yaml to experiments/sweeps/rrl-memory-lr-ratio/, and compare the best trial's
-# checkpoint with the preset's on the three validation sets (configs/eval/val.yaml, seeds 1000,
-# 2000, 3000, 500 episodes each) with the sign test.
+# About 4 hours on this 2-core machine (2 trials at a time), so it spans sessions whose runs/
+# does not survive: at a session's end snapshot the study and commit the snapshot,
+#   bash experiments/sweeps/carry.sh save runs/sweeps/rrl-memory-lr-ratio \
+#     experiments/sweeps/rrl-memory-lr-ratio
+# and at the next one's start `carry.sh restore` with the same two folders before the command
+# above (finished trials are kept, the ones that were running start again). At the end copy
+# summary.md, the two PNGs and best.yaml to experiments/sweeps/rrl-memory-lr-ratio/, and compare
+# the best trial's checkpoint (or, where it ran in an earlier session, a run of best.yaml) with
+# the preset's on the three validation sets (configs/eval/val.yaml, seeds 1000, 2000, 3000, 500
+# episodes each) with the sign test.
 sweep:
   name: rrl-memory-lr-ratio
   base: configs/train/rrl_memory.yaml
