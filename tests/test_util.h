@@ -19,6 +19,12 @@ inline std::filesystem::path IgibsonMapsDir() {
   return std::filesystem::exists(p / "Rs.png") ? p : std::filesystem::path();
 }
 
+// Overrides that make the quick preset's learner tiny (the vector encoder, 32-unit networks,
+// small batches, 4 envs of short episodes): what the CLI tests train in seconds.
+inline const std::string kTinyLearner =
+    " learner.encoder=vector learner.hidden=[32,32] learner.batch_size=32 train.num_envs=4"
+    " episode.max_steps=60";
+
 // Runs a shell command, returning its exit status and capturing stdout (and stderr, merged).
 struct CommandResult {
   int status = -1;

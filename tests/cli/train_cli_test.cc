@@ -21,11 +21,10 @@ const std::string kQuick = std::string(SOCNAV_SOURCE_DIR) + "/configs/train/quic
 
 // The quick preset made tiny: the vector encoder, small networks, short episodes.
 std::string Small(const fs::path& out) {
-  return kBin + " train " + kQuick +
-         " learner.encoder=vector learner.hidden=[32,32] learner.batch_size=32"
-         " replay.capacity=4000 train.num_envs=4 train.warmup_steps=200 train.log_interval=200"
+  return kBin + " train " + kQuick + testing::kTinyLearner +
+         " replay.capacity=4000 train.warmup_steps=200 train.log_interval=200"
          " checkpoint.interval_steps=400 validation.interval_steps=400 validation.episodes=1"
-         " validation.num_envs=2 episode.max_steps=60 --out " +
+         " validation.num_envs=2 --out " +
          out.string();
 }
 
@@ -53,10 +52,9 @@ TEST(TrainCli, TrainsThenEvalsTheCheckpoint) {
 }
 
 TEST(TrainCli, BenchTrainReportsRatesAtTheConfiguredRatio) {
-  const auto r = RunCommand(kBin + " bench train " + kQuick +
-                            " learner.encoder=vector learner.hidden=[32,32] learner.batch_size=32"
-                            " train.num_envs=4 train.updates_per_step=0.1 episode.max_steps=60"
-                            " --seconds 4 --warmup 200 --replay 4000 --json");
+  const auto r = RunCommand(kBin + " bench train " + kQuick + testing::kTinyLearner +
+                            " train.updates_per_step=0.1 --seconds 4 --warmup 200 --replay 4000"
+                            " --json");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
   EXPECT_EQ(j["bench"], "train");

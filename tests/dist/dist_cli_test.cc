@@ -25,11 +25,10 @@ const std::string kBin = SOCNAV_BINARY;
 const std::string kQuick = std::string(SOCNAV_SOURCE_DIR) + "/configs/train/quick.yaml";
 
 std::string Tiny(const fs::path& out) {
-  return kBin + " train " + kQuick +
-         " learner.encoder=vector learner.hidden=[32,32] learner.batch_size=32"
-         " replay.capacity=4000 train.num_envs=4 train.warmup_steps=100 train.log_interval=200"
+  return kBin + " train " + kQuick + testing::kTinyLearner +
+         " replay.capacity=4000 train.warmup_steps=100 train.log_interval=200"
          " train.threads=2 checkpoint.interval_steps=400 validation.interval_steps=0"
-         " episode.max_steps=60 dist.timeout_s=10 --out " +
+         " dist.timeout_s=10 --out " +
          out.string();
 }
 
@@ -219,11 +218,9 @@ TEST(DistCli, AnUnreachableRankZeroAndBadVariables) {
 }
 
 TEST(DistCli, BenchTrainWithTwoRanks) {
-  const auto r = RunCommand(kBin + " bench train " + kQuick +
-                            " learner.encoder=vector learner.hidden=[32,32] learner.batch_size=32"
-                            " train.num_envs=4 train.updates_per_step=0.1 episode.max_steps=60"
-                            " train.threads=2 --seconds 5 --warmup 200 --replay 4000 --json"
-                            " --nprocs 2");
+  const auto r = RunCommand(kBin + " bench train " + kQuick + testing::kTinyLearner +
+                            " train.updates_per_step=0.1 train.threads=2 --seconds 5"
+                            " --warmup 200 --replay 4000 --json --nprocs 2");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
   EXPECT_EQ(j["world_size"], 2);

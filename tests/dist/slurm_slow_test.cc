@@ -19,10 +19,9 @@ TEST(SlurmSlow, TrainSbatchWithTwoTasksOnAOneNodeSlurm) {
   // REQUEUE=1: the preemption warning once the run logs: checkpoint, requeue, resume, finish.
   const auto r = testing::RunCommand(
       "REQUEUE=1 bash " + std::string(SOCNAV_SOURCE_DIR) + "/experiments/dist/slurm_one_node.sh " +
-      SOCNAV_BINARY + " " + (dir / "run").string() +
-      " learner.encoder=vector learner.hidden=[32,32] learner.batch_size=32 replay.capacity=4000"
-      " train.num_envs=4 train.warmup_steps=100 validation.interval_steps=0 train.log_interval=400"
-      " checkpoint.interval_steps=100000 episode.max_steps=60 train.budget_steps=40000"
+      SOCNAV_BINARY + " " + (dir / "run").string() + testing::kTinyLearner +
+      " replay.capacity=4000 train.warmup_steps=100 validation.interval_steps=0"
+      " train.log_interval=400 checkpoint.interval_steps=100000 train.budget_steps=40000"
       " dist.save_all_ranks=true");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("2 ranks (slurm)"), std::string::npos) << r.output;
