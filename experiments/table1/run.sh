@@ -113,6 +113,13 @@ if [ "$stage" = eval ] || [ "$stage" = all ]; then
       name="${r%%:*}" run="$out/train/${r%%:*}-s$s" policy="$results/policies/${r%%:*}-s$s.ckpt"
       [ -f "$policy" ] && continue
       [ -f "$run/done" ] || { echo "table1: $name seed $s is not trained yet; skipped" >&2; continue; }
+      # The run's record stays with its policy: its resolved config, its validations (the
+      # checkpoint pick), the binary that trained it, its wall time and env steps.
+      mkdir -p "$results/runs/$name-s$s"
+      cp "$run/config.yaml" "$run/validation.jsonl" "$results/runs/$name-s$s/"
+      [ ! -f "$run/version" ] || cp "$run/version" "$results/runs/$name-s$s/"
+      /usr/bin/python3 "$root/experiments/table1/table.py" --record "$run" \
+        >"$results/runs/$name-s$s/train.json"
       "$socnav" export "$run" --out "$policy" >&2
     done
     for e in "${eval_rows[@]}"; do

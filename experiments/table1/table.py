@@ -2,6 +2,7 @@
 """Table I from the evaluation folders of experiments/table1/run.sh.
 
     table.py EVAL_DIR [--seeds N] [--train TRAIN_DIR] --out RESULTS_DIR
+    table.py --record RUN_DIR      # a finished run's train.json (wall time, env steps)
 
 EVAL_DIR holds one `socnav eval` folder per row and seed (<row>-s<k>/summary.json; classical
 planners once, <row>/summary.json). Writes RESULTS_DIR/table1.md (for every row the mean over
@@ -166,6 +167,19 @@ def train_wall_s(run_dir):
     return total + last
 
 
+def run_record(run_dir):
+    """What a run's record folder keeps of its training: wall time over all its sessions and the
+    env steps it reached."""
+    last = {}
+    path = os.path.join(run_dir, "metrics.jsonl")
+    if os.path.isfile(path):
+        with open(path) as f:
+            for line in f:
+                last = json.loads(line)
+    w = train_wall_s(run_dir)
+    return {"wall_s": None if w is None else round(w, 1), "env_steps": last.get("env_steps")}
+
+
 def cell(values, digits=2):
     if any(v is None for v in values):
         return "–"
@@ -183,11 +197,17 @@ def write_atomic(path, text):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("eval_dir")
+    ap.add_argument("eval_dir", nargs="?")
+    ap.add_argument("--record", help="print a finished run's train.json and exit")
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--train", default="", help="the training folder (for the budget line)")
-    ap.add_argument("--out", required=True)
+    ap.add_argument("--out")
     a = ap.parse_args()
+    if a.record:
+        print(json.dumps(run_record(a.record), sort_keys=True))
+        return
+    if not a.eval_dir or not a.out:
+        ap.error("EVAL_DIR and --out are needed")
     if not os.path.isdir(a.eval_dir):
         sys.exit(f"table.py: {a.eval_dir}: no such folder")
     os.makedirs(a.out, exist_ok=True)
@@ -220,7 +240,15 @@ def main():
             w = train_wall_s(os.path.join(a.train, name))
             if w is not None and os.path.isfile(os.path.join(a.train, name, "done")):
                 walls[name] = round(w, 1)
-    # A run trained in an earlier session whose folder is gone keeps its recorded time.
+    # A run trained in an earlier session whose folder is gone keeps its recorded time: from
+    # its record folder (runs/<run>/train.json), else from the table written before.
+    records = os.path.join(a.out, "runs")
+    for name in sorted(os.listdir(records)) if os.path.isdir(records) else []:
+        path = os.path.join(records, name, "train.json")
+        if name not in walls and os.path.isfile(path):
+            w = json.load(open(path)).get("wall_s")
+            if w is not None:
+                walls[name] = w
     previous = os.path.join(a.out, "table1.json")
     if os.path.isfile(previous):
         for name, w in json.load(open(previous)).get("train_wall_s", {}).items():

@@ -49,6 +49,9 @@ TEST(Table1Cli, RegeneratesEveryRowAndEachPolicyReproducesItsRow) {
     ASSERT_TRUE(fs::is_regular_file(policy)) << policy;
     EXPECT_LT(fs::file_size(policy), fs::file_size(out / "train" / (std::string(p) + "-s0") /
                                                    "checkpoints" / "best.ckpt"));
+    const fs::path record = out / "results" / "runs" / (std::string(p) + "-s0");
+    for (const char* f : {"config.yaml", "validation.jsonl", "version", "train.json"})
+      EXPECT_TRUE(fs::is_regular_file(record / f)) << record / f;
   }
 
   // Each run records the binary that trained it (socnav --version: socnav <commit>[-dirty]).

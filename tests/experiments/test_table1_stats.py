@@ -62,3 +62,24 @@ def test_the_table_marks_the_differences_the_seeds_resolve(tmp_path):
     rec = json.loads((out / "table1.json").read_text())["differences"]
     assert [r["first"] for r in rec] == ["rrl"] and rec[0]["paired"] is False
     assert rec[0]["sr"]["diff"] == pytest.approx(20.0)
+
+
+def test_a_run_record_keeps_its_wall_time_when_the_run_folder_is_gone(tmp_path):
+    run = tmp_path / "train" / "rrl-s1"
+    run.mkdir(parents=True)
+    # Two sessions: wall_s restarts at the resume, so the total is 100 + 50.
+    run.joinpath("metrics.jsonl").write_text("".join(
+        json.dumps({"wall_s": w, "env_steps": n}) + "\n"
+        for w, n in ((60, 1000), (100, 2000), (20, 2500), (50, 3000))))
+    rec = subprocess.run([sys.executable, SCRIPT, "--record", str(run)], check=True,
+                         capture_output=True, text=True)
+    assert json.loads(rec.stdout) == {"wall_s": 150.0, "env_steps": 3000}
+    out = tmp_path / "results"
+    (out / "runs" / "rrl-s1").mkdir(parents=True)
+    (out / "runs" / "rrl-s1" / "train.json").write_text(rec.stdout)
+    ev = tmp_path / "eval" / "rrl-s1"
+    ev.mkdir(parents=True)
+    (ev / "summary.json").write_text(json.dumps(summary(80, 1.0, 10)))
+    subprocess.run([sys.executable, SCRIPT, str(tmp_path / "eval"), "--out", str(out)],
+                   check=True, capture_output=True)
+    assert json.loads((out / "table1.json").read_text())["train_wall_s"] == {"rrl-s1": 150.0}
