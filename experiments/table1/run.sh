@@ -93,13 +93,19 @@ eval_rows=(
 )
 
 eval_one() {  # row local global
-  local dir="$out/eval/$1"
-  [ -f "$dir/summary.json" ] && return 0
-  echo "table1: eval $1 ($2, global $3) -> $dir" >&2
-  # From the repository root, so that the policy is named as a reader would name it.
-  (cd "$root" && nice -n "$nice_level" "$socnav" eval configs/eval/table1.yaml \
-    eval.episodes="$episodes" "${eval_extra[@]}" --local "$2" --global "$3" --out "$dir" \
-    --quiet >>"$out/eval/$1.log" 2>&1)
+  local dir="$out/eval/$1" kept="$results/eval/$1"
+  [ -f "$kept/summary.json" ] && return 0
+  if [ ! -f "$dir/summary.json" ]; then
+    echo "table1: eval $1 ($2, global $3) -> $dir" >&2
+    # From the repository root, so that the policy is named as a reader would name it.
+    (cd "$root" && nice -n "$nice_level" "$socnav" eval configs/eval/table1.yaml \
+      eval.episodes="$episodes" "${eval_extra[@]}" --local "$2" --global "$3" --out "$dir" \
+      --quiet >>"$out/eval/$1.log" 2>&1)
+  fi
+  # The summary (pooled, per mode, per scene) is kept with the results: the table is made from
+  # these, and a row is not evaluated again while its summary is there.
+  mkdir -p "$kept"
+  cp "$dir/summary.json" "$kept/.summary.json.tmp" && mv "$kept/.summary.json.tmp" "$kept/summary.json"
 }
 
 in_root() {  # a path under the repository root relative to it, any other as it is
@@ -135,6 +141,6 @@ if [ "$stage" = eval ] || [ "$stage" = all ]; then
 fi
 
 if [ "$stage" = table ] || [ "$stage" = all ]; then
-  /usr/bin/python3 "$root/experiments/table1/table.py" "$out/eval" --seeds "$seeds" \
+  /usr/bin/python3 "$root/experiments/table1/table.py" "$results/eval" --seeds "$seeds" \
     --out "$results" --train "$out/train"
 fi

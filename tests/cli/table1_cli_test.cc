@@ -59,6 +59,10 @@ TEST(Table1Cli, RegeneratesEveryRowAndEachPolicyReproducesItsRow) {
   EXPECT_EQ(version.rfind("socnav ", 0), 0u) << version;
   EXPECT_EQ(version, RunCommand(kBin + " --version").output);
 
+  // The evaluations are kept with the results, one summary per row and seed.
+  EXPECT_TRUE(fs::is_regular_file(out / "results" / "eval" / "memory-ppp-s0" / "summary.json"));
+  EXPECT_TRUE(fs::is_regular_file(out / "results" / "eval" / "dwa" / "summary.json"));
+
   // A committed policy reproduces its row: the memory policy needs no sensor override.
   const auto again = RunCommand(kBin + " eval " + kSrc + "/configs/eval/table1.yaml" +
                                 " eval.episodes=1 episode.max_steps=40 eval.peds=[3] --local sac:" +
@@ -81,6 +85,7 @@ TEST(Table1Cli, RegeneratesEveryRowAndEachPolicyReproducesItsRow) {
   // trained again; its rows are evaluated from the policy, to the same figures and wall time.
   fs::remove_all(out / "train" / "rrl-s0");
   fs::remove_all(out / "eval" / "rrl-s0");
+  fs::remove_all(out / "results" / "eval" / "rrl-s0");
   const auto from_policy = RunCommand(command);
   ASSERT_EQ(from_policy.status, 0) << from_policy.output;
   EXPECT_EQ(from_policy.output.find("table1: train"), std::string::npos) << from_policy.output;
