@@ -240,8 +240,8 @@ def main():
             w = train_wall_s(os.path.join(a.train, name))
             if w is not None and os.path.isfile(os.path.join(a.train, name, "done")):
                 walls[name] = round(w, 1)
-    # A run trained in an earlier session whose folder is gone keeps its recorded time: from
-    # its record folder (runs/<run>/train.json), else from the table written before.
+    # A run trained in an earlier session whose folder is gone keeps its recorded time (its
+    # record folder's train.json).
     records = os.path.join(a.out, "runs")
     for name in sorted(os.listdir(records)) if os.path.isdir(records) else []:
         path = os.path.join(records, name, "train.json")
@@ -249,10 +249,6 @@ def main():
             w = json.load(open(path)).get("wall_s")
             if w is not None:
                 walls[name] = w
-    previous = os.path.join(a.out, "table1.json")
-    if os.path.isfile(previous):
-        for name, w in json.load(open(previous)).get("train_wall_s", {}).items():
-            walls.setdefault(name, w)
     if walls:
         md += ["", f"Training: {len(walls)} finished runs, {sum(walls.values()) / 3600:.1f} h of "
                "run time in all (summed over the runs, which ran one or two at a time)."]
