@@ -2,9 +2,11 @@
 """Two planners on the same episodes: where one succeeds and the other does not.
 
     python3 experiments/analysis/paired.py runs/val-a/episodes.csv runs/val-b/episodes.csv
+    python3 experiments/analysis/paired.py a-1000.csv,a-2000.csv b-1000.csv,b-2000.csv
 
-Both files come from `socnav eval` runs with the same episode seeds (the same eval config), so
-every episode of one has its twin in the other; episodes are matched by scene, mode, pedestrian
+Both sides come from `socnav eval` runs with the same episode seeds (the same eval configs), so
+every episode of one has its twin in the other; a comma-separated list of files is one side
+pooled over several evaluations (several validation sets, say); episodes are matched by scene, mode, pedestrian
 count, seed and index. Prints the success rate of each, the episodes won by each (it succeeds,
 the other does not), and the two-sided exact sign-test p of those wins: the chance of a split
 at least this uneven if both planners were equally good. Standard library only.
@@ -17,17 +19,22 @@ import sys
 KEY = ("scene", "mode", "peds", "seed", "index")
 
 
-def read(path):
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        sys.exit(f"paired.py: {path}: {e.strerror}")
-    if rows and not all(k in rows[0] for k in KEY + ("success",)):
-        sys.exit(f"paired.py: {path}: not a socnav episodes.csv (needs {', '.join(KEY)}, success)")
+def read(paths):
+    """Success by episode key over the comma-separated files of one side."""
     out = {}
-    for r in rows:
-        out[tuple(r[k] for k in KEY)] = r["success"] == "1"
+    for path in paths.split(","):
+        try:
+            with open(path, newline="") as f:
+                rows = list(csv.DictReader(f))
+        except OSError as e:
+            sys.exit(f"paired.py: {path}: {e.strerror}")
+        if rows and not all(k in rows[0] for k in KEY + ("success",)):
+            sys.exit(f"paired.py: {path}: not a socnav episodes.csv (needs {', '.join(KEY)}, success)")
+        for r in rows:
+            key = tuple(r[k] for k in KEY)
+            if key in out:
+                sys.exit(f"paired.py: {path}: episode {key} is in two of this side's files")
+            out[key] = r["success"] == "1"
     return out
 
 
@@ -43,8 +50,8 @@ def sign_test_p(wins, losses):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("a", help="episodes.csv of planner A")
-    ap.add_argument("b", help="episodes.csv of planner B")
+    ap.add_argument("a", help="episodes.csv of planner A (or several, comma-separated)")
+    ap.add_argument("b", help="episodes.csv of planner B (or several, comma-separated)")
     args = ap.parse_args()
     a, b = read(args.a), read(args.b)
     common = a.keys() & b.keys()
@@ -63,6 +70,14 @@ def main():
     print(f"SR  A {100.0 * sa / n:.2f}   B {100.0 * sb / n:.2f}")
     print(f"A only {wins}   B only {losses}   both fail {both_fail}")
     print(f"sign test p {sign_test_p(wins, losses):.3g}")
+    seeds = sorted({k[3] for k in common}, key=int)
+    if len(seeds) > 1:  # several evaluation sets: each one's split, for how consistent it is
+        for s in seeds:
+            keys = [k for k in common if k[3] == s]
+            w = sum(a[k] and not b[k] for k in keys)
+            l = sum(b[k] and not a[k] for k in keys)
+            print(f"  seed {s}: episodes {len(keys)}   SR A {100.0 * sum(a[k] for k in keys) / len(keys):.2f}"
+                  f"   B {100.0 * sum(b[k] for k in keys) / len(keys):.2f}   A only {w}   B only {l}")
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@
 # summary.md, the two PNGs and best.yaml to experiments/sweeps/rrl-memory-lr-ratio/, and compare
 # the best trial's checkpoint (or, where it ran in an earlier session, a run of best.yaml) with
 # the preset's on the three validation sets (configs/eval/val.yaml, seeds 1000, 2000, 3000, 500
-# episodes each) with the sign test.
+# episodes each) with the sign test: experiments/analysis/compare_policies.sh sac:A sac:B --out DIR.
 sweep:
   name: rrl-memory-lr-ratio
   base: configs/train/rrl_memory.yaml
