@@ -9,7 +9,8 @@ anywhere ("stalled": moved under 0.3 m net, else "moving"), and reports whether 
 chattered (its linear velocity changed sign in more than a third of the steps) and whether the
 pedestrian nearest to it made progress (net displacement per step, m) and how often it was
 inside the robot's field of view (by angle only, occlusion ignored; --fov-deg, default the
-protocol's 90). Collisions are counted.
+protocol's 90), how far it stood and where (ahead, beside or behind the robot) at the end.
+Collisions are counted.
 Needs Debian's python3-h5py and python3-numpy, installed when missing (as learning_curve.sh
 installs gnuplot).
 """
@@ -57,6 +58,8 @@ def main():
     total = collisions = timeouts = chatter = 0
     ped_progress = []
     ped_in_view = []
+    ped_dist = []
+    ped_side = collections.Counter()  # where the nearest pedestrian stands at the end, robot frame
     for key in sorted(episodes, key=int):
         g = episodes[key]
         a = g.attrs
@@ -76,6 +79,7 @@ def main():
         near_d = float("inf")
         near_progress = float("nan")
         in_view = float("nan")
+        side = ""
         if peds.shape[1]:
             p = peds[-w - 1:]
             d = np.linalg.norm(p - r[:, None, :2], axis=2)
@@ -86,12 +90,16 @@ def main():
             off = np.arctan2(rel[:, 1], rel[:, 0]) - r[:, 2]
             off = (off + np.pi) % (2 * np.pi) - np.pi
             in_view = float(np.mean(np.abs(off) <= np.radians(args.fov_deg) / 2))
+            end = abs(np.degrees(off[-1]))
+            side = "ahead" if end < 45 else "beside" if end < 135 else "behind"
         kind = "ped <= 1.3 m" if near_d <= 1.3 else "ped <= 2.5 m" if near_d <= 2.5 else "no ped near"
         kind += ", stalled" if moved < 0.3 else ", moving"
         kinds[kind] += 1
         if near_d <= 1.3:
             ped_progress.append(near_progress)
             ped_in_view.append(in_view)
+            ped_dist.append(near_d)
+            ped_side[side] += 1
         if args.list:
             scene = a["scene"].decode() if isinstance(a["scene"], bytes) else a["scene"]
             print(f"episode {key:>5} {scene:<14} {kind:<22} nearest ped {near_d:5.2f} m "
@@ -109,6 +117,10 @@ def main():
         q = np.percentile(ped_in_view, [25, 50, 75]) * 100
         print(f"  share of the window that pedestrian was within the field of view's angle: "
               f"quartiles {q[0]:.0f} / {q[1]:.0f} / {q[2]:.0f} %")
+        q = np.percentile(ped_dist, [25, 50, 75])
+        print(f"  that pedestrian's median distance: quartiles {q[0]:.2f} / {q[1]:.2f} / {q[2]:.2f} m; "
+              f"at the end it is " + ", ".join(f"{k} {n}" for k, n in ped_side.most_common())
+              + " (ahead: within 45 degrees of the heading, behind: beyond 135)")
 
 
 if __name__ == "__main__":
