@@ -342,20 +342,11 @@ class Sweeper:
         trials.write_atomic(os.path.join(self.out, "sweep.yaml"), self.masker.mask(text))
 
     def eval_hint(self, row):
-        """`socnav eval` on the trial's checkpoint, with the sensor settings it was trained with
-        where they are not the defaults (`sac:` refuses an env whose sensor differs)."""
-        cfg = self.best_config(row) or {}
-        if not hasattr(self, "_default_sensor"):
-            import tempfile
-            with tempfile.NamedTemporaryFile("w", suffix=".yaml") as empty:
-                defaults, _ = spec.print_config(self.socnav, empty.name, [])
-            self._default_sensor = (defaults or {}).get("sensor") or {}
-        sensor = " ".join(f"sensor.{k}={spec.yaml_value(v)}" for k, v in
-                          (cfg.get("sensor") or {}).items() if self._default_sensor.get(k) != v)
+        """`socnav eval` on the trial's best checkpoint; `sac:` applies the sensor settings the
+        policy was trained with, so none are repeated."""
         folder = trials.run_folder(row.number, 0, self.sweep.seeds)
-        return " ".join(x for x in ("socnav eval configs/eval/val.yaml", sensor, "--local",
-                                    f"sac:{os.path.join(self.out, folder, 'checkpoints')}"
-                                    "/best.ckpt") if x)
+        ckpt = os.path.join(self.out, folder, "checkpoints", "best.ckpt")
+        return f"socnav eval configs/eval/val.yaml --local {shlex.quote('sac:' + ckpt)}"
 
     def best_config(self, row):
         import yaml

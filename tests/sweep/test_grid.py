@@ -1,8 +1,8 @@
 """A 4-trial grid on SQLite in a temporary folder, 2 workers: every point once, the outputs,
 and best.yaml trains."""
 
-import os
 import re
+import shlex
 
 from conftest import SOURCE, csv_rows, read, run, sessions, sweep_cmd, write_sweep
 
@@ -53,13 +53,14 @@ def test_grid_two_workers(tmp_path, socnav):
              "--out", str(tmp_path / "best-run")])
     assert t.returncode == 0, t.stdout + t.stderr
     assert "1000 env steps" in t.stdout
-    # The eval command summary.md gives, on the best trial's checkpoint (a short version).
+    # The eval command summary.md gives, as a shell reads it, on the best trial's checkpoint
+    # (one short episode); the policy brings its own sensor settings.
     ckpt = out / "trials" / str(best_number) / "checkpoints" / "best.ckpt"
-    assert f"sac:{ckpt}" in summary
-    e = run([socnav, "eval", os.path.join(SOURCE, "configs", "eval", "quick.yaml"),
-             "env.scenes=proc", "episode.max_steps=60", "--episodes", "1", "--peds", "3",
-             "--modes", "coop", "--quiet", "--local", f"sac:{ckpt}", "--out",
-             str(tmp_path / "eval")])
+    hint = next(ln for ln in summary.splitlines() if ln.startswith("socnav eval "))
+    words = shlex.split(hint)
+    assert words[:3] == ["socnav", "eval", "configs/eval/val.yaml"] and f"sac:{ckpt}" in words
+    e = run([socnav] + words[1:] + ["episode.max_steps=60", "--episodes", "1", "--quiet",
+                                    "--out", str(tmp_path / "eval")], cwd=SOURCE)
     assert e.returncode == 0, e.stdout + e.stderr
 
     # --status: the table, from the study alone.
