@@ -6,8 +6,8 @@
 
 Both sides come from `socnav eval` runs with the same episode seeds (the same eval configs), so
 every episode of one has its twin in the other; a comma-separated list of files is one side
-pooled over several evaluations (several validation sets, say); episodes are matched by scene, mode, pedestrian
-count, seed and index. Prints the success rate of each, the episodes won by each (it succeeds,
+pooled over several evaluations (several validation sets, say); episodes are matched by scene,
+mode, pedestrian count, seed and index. Prints the success rate of each, the episodes won by each (it succeeds,
 the other does not), and the two-sided exact sign-test p of those wins: the chance of a split
 at least this uneven if both planners were equally good. Standard library only.
 """
@@ -48,6 +48,14 @@ def sign_test_p(wins, losses):
     return min(1.0, 2.0 * tail)
 
 
+def tally(a, b, keys):
+    """Episodes, the SR (%) of each side, and the episodes only A / only B won, over keys."""
+    n = len(keys)
+    wins = sum(a[k] and not b[k] for k in keys)
+    losses = sum(b[k] and not a[k] for k in keys)
+    return n, 100.0 * sum(a[k] for k in keys) / n, 100.0 * sum(b[k] for k in keys) / n, wins, losses
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("a", help="episodes.csv of planner A (or several, comma-separated)")
@@ -60,25 +68,17 @@ def main():
     if len(common) < max(len(a), len(b)):
         print(f"note: {len(a) - len(common)} episodes of A and {len(b) - len(common)} of B have no twin; "
               "comparing the shared ones only")
-    n = len(common)
-    sa = sum(a[k] for k in common)
-    sb = sum(b[k] for k in common)
-    wins = sum(a[k] and not b[k] for k in common)
-    losses = sum(b[k] and not a[k] for k in common)
+    n, sr_a, sr_b, wins, losses = tally(a, b, common)
     both_fail = sum(not a[k] and not b[k] for k in common)
     print(f"episodes {n}")
-    print(f"SR  A {100.0 * sa / n:.2f}   B {100.0 * sb / n:.2f}")
+    print(f"SR  A {sr_a:.2f}   B {sr_b:.2f}")
     print(f"A only {wins}   B only {losses}   both fail {both_fail}")
     print(f"sign test p {sign_test_p(wins, losses):.3g}")
-    seeds = sorted({k[3] for k in common}, key=int)
+    seeds = sorted({k[KEY.index("seed")] for k in common}, key=int)
     if len(seeds) > 1:  # several evaluation sets: each one's split, for how consistent it is
         for s in seeds:
-            keys = [k for k in common if k[3] == s]
-            w = sum(a[k] and not b[k] for k in keys)
-            l = sum(b[k] and not a[k] for k in keys)
-            print(f"  seed {s}: episodes {len(keys)}   SR A {100.0 * sum(a[k] for k in keys) / len(keys):.2f}"
-                  f"   B {100.0 * sum(b[k] for k in keys) / len(keys):.2f}   A only {w}   B only {l}")
-
+            n, sr_a, sr_b, wins, losses = tally(a, b, [k for k in common if k[KEY.index("seed")] == s])
+            print(f"  seed {s}: episodes {n}   SR A {sr_a:.2f}   B {sr_b:.2f}   A only {wins}   B only {losses}")
 
 if __name__ == "__main__":
     main()
