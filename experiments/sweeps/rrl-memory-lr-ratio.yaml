@@ -8,8 +8,8 @@
 #   build/apps/socnav/socnav sweep experiments/sweeps/rrl-memory-lr-ratio.yaml \
 #     --out runs/sweeps/rrl-memory-lr-ratio --status
 #
-# About 4 hours on this 2-core machine (2 trials at a time), so it spans sessions whose runs/
-# does not survive: at a session's end snapshot the study and commit the snapshot,
+# About 3.5 hours on this 2-core machine (2 trials at a time; 3 h 20 min measured), so it spans
+# sessions whose runs/ does not survive: at a session's end snapshot the study and commit it,
 #   bash experiments/sweeps/carry.sh save runs/sweeps/rrl-memory-lr-ratio \
 #     experiments/sweeps/rrl-memory-lr-ratio
 # and at the next one's start `carry.sh restore` with the same two folders before the command

@@ -552,7 +552,8 @@ TEST(TrainConfigTest, BadKeyIsAClearError) {
 }
 
 TEST(TrainConfigTest, PresetsLoad) {
-  for (const char* p : {"rrl", "rrl_astar", "rrl_ppp", "rl_baseline", "quick", "rrl_memory"}) {
+  for (const char* p :
+       {"rrl", "rrl_astar", "rrl_ppp", "rl_baseline", "quick", "rrl_memory", "rrl_memory_tuned"}) {
     const fs::path path =
         fs::path(SOCNAV_SOURCE_DIR) / "configs" / "train" / (std::string(p) + ".yaml");
     SCOPED_TRACE(path.string());
@@ -573,6 +574,14 @@ TEST(TrainConfigTest, PresetsLoad) {
        "train.teacher.mode=yield", "train.takeover_penalty=-10", "learner.bc.weight=1",
        "learner.bc.demos=teachers", "sensor.memory.steps=50", "train.budget_minutes=60"});
   EXPECT_EQ(ConfigToYaml(memory), ConfigToYaml(rrl));
+  // rrl_memory_tuned is rrl_memory with the sweep's best values and a budget in env steps.
+  TrainConfig tuned = LoadConfig<TrainConfig>(dir / "rrl_memory_tuned.yaml");
+  memory = LoadConfig<TrainConfig>(
+      dir / "rrl_memory.yaml",
+      {"learner.actor_lr=6.6e-4", "learner.critic_lr=6.6e-4", "learner.alpha_lr=6.6e-4",
+       "learner.batch_size=384", "train.updates_per_step=0.05", "train.budget_steps=1300000",
+       "train.budget_minutes=0", "validation.interval_steps=250000"});
+  EXPECT_EQ(ConfigToYaml(tuned), ConfigToYaml(memory));
 }
 
 // A 200-step run without validation in a fresh folder; `options` is set up to resume it.

@@ -1,4 +1,4 @@
-# The best trial of sweep rrl-memory-lr-ratio: trial 8, validation_sr 97.53 (mean_last_k, mean of 1 seed(s)).
+# The best trial of sweep rrl-memory-lr-ratio: trial 12, validation_sr 97.6 (mean_last_k, mean of 1 seed(s)).
 # Its run's resolved config, with the trial's budget; the thread counts are 0 (derived from the machine's cores).
 # socnav train best.yaml --out runs/rrl-memory-lr-ratio-best
 maps: {dir: '', inflation_radius_m: 0.25}
@@ -6,7 +6,7 @@ planner: {connectivity: 8, waypoint_spacing_m: 0.5}
 episode: {min_path_m: 5, max_path_m: 15, max_steps: 500, goal_radius_m: 0.3, collision_radius_m: 0.3,
   psv_radius_m: 0.5, max_sample_tries: 10000}
 robot: {max_speed_mps: 0.5, max_turn_rps: 1.570796327, dt_s: 0.1, stuck_contacts: 5}
-env: {scenes: igibson, split: train, scene_schedule: random, seed: 800, threads: 0}
+env: {scenes: igibson, split: train, scene_schedule: random, seed: 1200, threads: 0}
 crowd: {peds_min: 1, peds_max: 5, mode: coop, goal_radius_m: 0.3, stuck_steps: 20, stuck_fraction: 0.1,
   waypoint_spacing_m: 1, spawn_robot_clearance_m: 1, spawn_separation_m: 1, robot_radius_m: 0.5, path_inflation_m: 0.55}
 orca: {neighbor_dist: 5, max_neighbors: 10, time_horizon: 2, time_horizon_obst: 2, radius: 0.5, max_speed: 0.5,
@@ -28,15 +28,15 @@ learner:
   encoder: rays
   device: cpu
   torch_threads: 0
-  seed: 800
+  seed: 1200
   gamma: 0.99
   tau: 0.005
   batch_size: 384
   hidden: [256, 256]
   feature_dim: 256
-  actor_lr: 0.0009941391514
-  critic_lr: 0.0009941391514
-  alpha_lr: 0.0009941391514
+  actor_lr: 0.0006608903431
+  critic_lr: 0.0006608903431
+  alpha_lr: 0.0006608903431
   init_alpha: 1
   auto_entropy: true
   target_entropy: -2
@@ -46,7 +46,7 @@ learner:
   bc: {weight: 1, decay_updates: 0, demos: teachers}
   rays: {count: 45, fov_deg: 90, range_m: 5, cell_m: 0.1}
 replay: {capacity: 1000000, sampling: uniform, priority_collision: 4, priority_near_ped: 3.5, priority_other: 2.5,
-  near_ped_m: 1, final_capacity: 0, seed: 800}
+  near_ped_m: 1, final_capacity: 0, seed: 1200}
 train:
   name: rrl-memory-lr-ratio-best
   num_envs: 32
@@ -62,7 +62,7 @@ train:
   policy_sync_updates: 20
   budget_steps: 2500000
   budget_minutes: 30.0
-  seed: 800
+  seed: 1200
   threads: 0
   synchronous: true
 checkpoint: {interval_steps: 200000, keep_last: 3, replay: false}
