@@ -7,9 +7,10 @@
 Both sides come from `socnav eval` runs with the same episode seeds (the same eval configs), so
 every episode of one has its twin in the other; a comma-separated list of files is one side
 pooled over several evaluations (several validation sets, say); episodes are matched by scene,
-mode, pedestrian count, seed and index. Prints the success rate of each, the episodes won by each (it succeeds,
-the other does not), and the two-sided exact sign-test p of those wins: the chance of a split
-at least this uneven if both planners were equally good. Standard library only.
+mode, pedestrian count, seed and index. Prints the success rate of each, the episodes won by
+each (it succeeds, the other does not), and the two-sided exact sign-test p of those wins: the
+chance of a split at least this uneven if both planners were equally good. Standard library
+only.
 """
 import argparse
 import csv
@@ -74,11 +75,13 @@ def main():
     print(f"SR  A {sr_a:.2f}   B {sr_b:.2f}")
     print(f"A only {wins}   B only {losses}   both fail {both_fail}")
     print(f"sign test p {sign_test_p(wins, losses):.3g}")
-    seeds = sorted({k[KEY.index("seed")] for k in common}, key=int)
+    seed = KEY.index("seed")
+    seeds = sorted({k[seed] for k in common}, key=int)
     if len(seeds) > 1:  # several evaluation sets: each one's split, for how consistent it is
         for s in seeds:
-            n, sr_a, sr_b, wins, losses = tally(a, b, [k for k in common if k[KEY.index("seed")] == s])
+            n, sr_a, sr_b, wins, losses = tally(a, b, [k for k in common if k[seed] == s])
             print(f"  seed {s}: episodes {n}   SR A {sr_a:.2f}   B {sr_b:.2f}   A only {wins}   B only {losses}")
+
 
 if __name__ == "__main__":
     main()
