@@ -4,6 +4,7 @@ add_library(socnav_envs
   grid_ops.cc
   map_loaders.cc
   floorplan.cc
+  generators.cc
   scenes.cc
   astar.cc
   global_planner.cc

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <exception>
+#include <functional>
 
 #include "core/error.h"
 #include "envs/map_loaders.h"
@@ -40,7 +41,15 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
     throw ConfigError("BatchEnv: num_envs must be at least 1, got " + std::to_string(num_envs));
   CheckWorldConfig(config);
   if (maps.empty()) {
-    Init(ResolveScenes(config.env.scenes, config.env.split, ResolveMapsDir(config.maps.dir)));
+    const auto dir = ResolveMapsDir(config.maps.dir);
+    Init(ResolveScenes(config.env.scenes, config.env.split, dir));
+    // Weighted scene sets draw scenes in proportion to their weights; equal weights keep the
+    // uniform draw (and the episodes it gives).
+    const std::vector<double> w = ResolveSceneWeights(config.env.scenes, config.env.split, dir);
+    if (std::adjacent_find(w.begin(), w.end(), std::not_equal_to<>()) != w.end()) {
+      double total = 0;
+      for (double x : w) scene_cdf_.push_back(total += x);
+    }
   } else {
     Init(maps);
   }
@@ -117,8 +126,15 @@ EpisodeKey BatchEnv::ScheduledKey(int env) const {
   key.index = (uint64_t(env) << 32) | slots_[env].episode;
   Rng rng(key.seed, key.index, kScheduleStream);
   const int scenes = int(maps_.size());
-  key.scene =
-      config_.env.scene_schedule == "slot" ? env % scenes : int(rng.Below(uint64_t(scenes)));
+  if (config_.env.scene_schedule == "slot") {
+    key.scene = env % scenes;
+  } else if (scene_cdf_.empty()) {
+    key.scene = int(rng.Below(uint64_t(scenes)));
+  } else {
+    const double u = rng.Uniform() * scene_cdf_.back();
+    key.scene = int(std::upper_bound(scene_cdf_.begin(), scene_cdf_.end(), u) - scene_cdf_.begin());
+    key.scene = std::min(key.scene, scenes - 1);
+  }
   key.num_peds = rng.Int(config_.crowd.peds_min, config_.crowd.peds_max);
   const std::string& mode = config_.crowd.mode;
   key.cooperative = mode == "coop" || (mode == "mixed" && rng.Below(2) == 0);

@@ -222,6 +222,7 @@ class BatchEnv {
   int num_envs_ = 0, capacity_ = 0, threads_ = 1, vector_size_ = kVectorObsSize;
   bool auto_reset_ = true;
   std::vector<std::string> scene_names_;
+  std::vector<double> scene_cdf_;  // cumulative scene weights; empty: uniform
   std::vector<std::unique_ptr<PlanningMap>> maps_;
   std::vector<std::unique_ptr<PlanningMap>>
       walk_maps_;  // pedestrians' planning maps (crowd.path_inflation_m)

@@ -11,6 +11,7 @@
 #include "core/files.h"
 #include "core/image.h"
 #include "envs/floorplan.h"
+#include "envs/generators.h"
 
 namespace socnav {
 namespace {
@@ -203,6 +204,11 @@ OccupancyGrid LoadMap(const std::string& spec, const std::filesystem::path& maps
     throw InputError("", "empty map argument (a scene name, a .png, a .yaml or proc:<seed>)");
   if (spec.rfind("proc:", 0) == 0) {
     OccupancyGrid grid = GenerateFloorPlan(ParseProcSpec(spec));
+    grid.name = spec;
+    return grid;
+  }
+  if (spec.rfind("gen:", 0) == 0) {
+    OccupancyGrid grid = GenerateLayout(ParseGeneratorSpec(spec));
     grid.name = spec;
     return grid;
   }

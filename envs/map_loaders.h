@@ -1,6 +1,7 @@
 #pragma once
 // Map loaders. `LoadMap(spec, maps_dir)` picks the loader from the argument:
 //   proc:<seed>[:<size_m>]      a generated floor plan (envs/floorplan.h), the built-in default
+//   gen:<kind>:<seed>[:<size_m>] a generated layout of another family (envs/generators.h)
 //   path/to/map.yaml            a ROS map_server map (its image: PGM P2/P5 or PNG)
 //   path/to/Scene.png           an iGibson traversability PNG (0.1 m/px, > 127 free, centred)
 //   Scene                       an iGibson scene name, looked up as <maps_dir>/<Scene>.png

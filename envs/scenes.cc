@@ -2,9 +2,12 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
+
 #include "core/config.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "envs/generators.h"
 
 namespace socnav {
 
@@ -14,6 +17,59 @@ const std::vector<std::string>& SceneSet::Split(const std::string& split) const 
   if (split == "test") return test;
   throw ConfigError("scene split '" + split + "' is not one of: train, val, test");
 }
+
+const std::vector<double>& SceneSet::SplitWeights(const std::string& split) const {
+  if (split == "train") return train_weights;
+  if (split == "val" || split == "validation") return val_weights;
+  if (split == "test") return test_weights;
+  throw ConfigError("scene split '" + split + "' is not one of: train, val, test");
+}
+
+namespace {
+
+// One entry of a split: a map, a generator range, or a {scenes, weight} group.
+void AddEntry(const std::string& p, const std::string& split, const YAML::Node& entry,
+              std::vector<std::string>* maps, std::vector<double>* weights) {
+  auto add_scalar = [&](const YAML::Node& m, std::vector<std::string>* out) {
+    if (!m.IsScalar() || m.Scalar().empty())
+      throw InputError(p, "split '" + split + "' has an entry that is not a map name");
+    for (auto& name : ExpandGeneratorRange(m.as<std::string>())) out->push_back(name);
+  };
+  if (!entry.IsMap()) {
+    add_scalar(entry, maps);
+    weights->resize(maps->size(), 1.0);
+    return;
+  }
+  for (const auto& kv : entry) {
+    const std::string k = kv.first.as<std::string>();
+    if (k != "scenes" && k != "weight")
+      throw InputError(p, "split '" + split + "': unknown key '" + k +
+                              "' in a group (a group has 'scenes' and 'weight')");
+  }
+  if (!entry["scenes"]) throw InputError(p, "split '" + split + "': a group needs 'scenes'");
+  double weight = 1.0;
+  if (entry["weight"]) {
+    try {
+      weight = entry["weight"].as<double>();
+    } catch (const YAML::Exception&) {
+      weight = -1;
+    }
+    if (!(weight > 0) || !std::isfinite(weight))
+      throw InputError(p, "split '" + split + "': a group's weight must be a positive number");
+  }
+  std::vector<std::string> group;
+  if (entry["scenes"].IsSequence())
+    for (const auto& m : entry["scenes"]) add_scalar(m, &group);
+  else
+    add_scalar(entry["scenes"], &group);
+  if (group.empty()) throw InputError(p, "split '" + split + "': a group with no scenes");
+  for (auto& m : group) {
+    maps->push_back(m);
+    weights->push_back(weight / double(group.size()));
+  }
+}
+
+}  // namespace
 
 SceneSet LoadSceneSet(const std::filesystem::path& path) {
   const std::string p = path.string();
@@ -40,21 +96,18 @@ SceneSet LoadSceneSet(const std::filesystem::path& path) {
   for (const auto& kv : root["splits"]) {
     const std::string split = kv.first.as<std::string>();
     std::vector<std::string>* out = nullptr;
+    std::vector<double>* weights = nullptr;
     if (split == "train")
-      out = &set.train;
+      out = &set.train, weights = &set.train_weights;
     else if (split == "val")
-      out = &set.val;
+      out = &set.val, weights = &set.val_weights;
     else if (split == "test")
-      out = &set.test;
+      out = &set.test, weights = &set.test_weights;
     else
       throw InputError(p, "split '" + split + "' is not one of: train, val, test");
     if (!kv.second.IsSequence())
       throw InputError(p, "split '" + split + "' must be a list of maps");
-    for (const auto& m : kv.second) {
-      if (!m.IsScalar() || m.Scalar().empty())
-        throw InputError(p, "split '" + split + "' has an entry that is not a map name");
-      out->push_back(m.as<std::string>());
-    }
+    for (const auto& m : kv.second) AddEntry(p, split, m, out, weights);
   }
   if (set.train.empty() && set.val.empty() && set.test.empty())
     throw InputError(p, "no scenes in any split");
@@ -101,6 +154,13 @@ bool IsSceneSet(const std::string& spec) {
 }
 
 }  // namespace
+
+std::vector<double> ResolveSceneWeights(const std::string& spec, const std::string& split,
+                                        const std::filesystem::path& maps_dir) {
+  const std::string set = spec == "auto" ? ResolveAutoSceneSet(split, maps_dir) : spec;
+  if (!IsSceneSet(set)) return {1.0};
+  return LoadSceneSet(ResolveSceneSetPath(set)).SplitWeights(split);
+}
 
 std::vector<std::string> ResolveScenes(const std::string& spec, const std::string& split,
                                        const std::filesystem::path& maps_dir, std::string* note) {

@@ -6,6 +6,12 @@
 //     train: [Merom_0, Beechwood_0, ...]   # any map spec LoadMap accepts
 //     val:   [Pomaria_1, Benevolence_1]
 //     test:  [Beechwood_1, ...]
+//
+// An entry is a map spec, a generator range (gen:<kind>:<first>..<last>, one map per seed;
+// envs/generators.h), or a weighted group {scenes: <entry or list of entries>, weight: W}. The
+// training schedule draws a scene per episode in proportion to its weight: 1 for a plain entry,
+// W shared evenly among a group's maps (so `{scenes: gen:caves:0..99, weight: 7}` weighs as
+// much as 7 plain maps).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -15,8 +21,10 @@ namespace socnav {
 struct SceneSet {
   std::string name;
   std::vector<std::string> train, val, test;
+  std::vector<double> train_weights, val_weights, test_weights;  // one per map
   // The maps of one split ("train", "val"/"validation", "test"); ConfigError for another name.
   const std::vector<std::string>& Split(const std::string& split) const;
+  const std::vector<double>& SplitWeights(const std::string& split) const;
 };
 
 SceneSet LoadSceneSet(const std::filesystem::path& path);
@@ -36,5 +44,8 @@ std::string ResolveAutoSceneSet(const std::string& split, const std::filesystem:
 std::vector<std::string> ResolveScenes(const std::string& spec, const std::string& split,
                                        const std::filesystem::path& maps_dir,
                                        std::string* note = nullptr);
+// The schedule's weight of each map ResolveScenes gives (all 1 for one map).
+std::vector<double> ResolveSceneWeights(const std::string& spec, const std::string& split,
+                                        const std::filesystem::path& maps_dir);
 
 }  // namespace socnav

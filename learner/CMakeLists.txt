@@ -1,5 +1,5 @@
-# learner: SAC, its encoders and replay. The only module that includes torch, and only in
-# sac.cc and dist.cc (c10d); every header here is torch-free.
+# learner: SAC, its encoders and replay. The only module that includes torch: networks.cc and
+# sac.cc (SAC), dist.cc (c10d); every header but networks.h (internal) is torch-free.
 find_package(Torch REQUIRED)
 find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 of the parameters (checkpoint info)
 # Gloo (libgloo-dev), which Debian's libtorch_cpu links: c10d's ProcessGroupGloo needs its headers.
@@ -8,6 +8,9 @@ find_library(GLOG_LIBRARY glog REQUIRED)  # libgoogle-glog-dev (libtorch-dev's):
 add_library(socnav_learner
   replay.cc
   rays.cc
+  networks.cc
+  checkpoint_format.cc
+  shard_pool.cc
   sac.cc
   bench.cc
   train.cc

@@ -71,7 +71,7 @@ LearnerBenchResult RunLearnerBench(const SacConfig& config, const ObsSpec& spec,
   SacLearner learner(config, spec);
   ReplayBatch batch;
   for (int i = 0; i < warmup; ++i) {
-    replay.Sample(config.batch_size, &batch, learner.uses_maps());
+    replay.Sample(config.batch_size, &batch, learner.uses_maps(), learner.pool());
     learner.Update(batch);
   }
   LearnerBenchResult r;
@@ -80,7 +80,7 @@ LearnerBenchResult RunLearnerBench(const SacConfig& config, const ObsSpec& spec,
   auto now = t0;
   while (r.updates < min_updates || Ms(t0, now) < 1000.0 * seconds) {
     const auto s0 = Clock::now();
-    replay.Sample(config.batch_size, &batch, learner.uses_maps());
+    replay.Sample(config.batch_size, &batch, learner.uses_maps(), learner.pool());
     sample_ms += Ms(s0, Clock::now());
     learner.Update(batch);
     ++r.updates;
@@ -91,6 +91,9 @@ LearnerBenchResult RunLearnerBench(const SacConfig& config, const ObsSpec& spec,
   r.updates_per_s = 1000.0 * r.updates / total_ms;
   r.sample_ms = sample_ms / r.updates;
   r.parameters = learner.num_parameters();
+  r.flops_per_update = learner.FlopsPerUpdate();
+  r.gflops = r.flops_per_update * r.updates_per_s / 1e9;
+  r.gemm_gflops = learner.GemmGflops(std::min(3.0, std::max(0.2, seconds / 4)));
 
   // Batched inference as the collector runs it.
   r.act_batch = std::min(act_batch, config.batch_size);

@@ -14,6 +14,9 @@ struct LearnerBenchResult {
   int act_batch = 0;
   int updates = 0;
   int64_t parameters = 0;
+  double flops_per_update = 0;  // SacLearner::FlopsPerUpdate
+  double gflops = 0;            // flops_per_update x updates_per_s, achieved
+  double gemm_gflops = 0;       // SacLearner::GemmGflops: the machine's rate at these sizes
 };
 
 // Fills a replay with `fill` synthetic transitions (rooms of random size with pedestrians, so

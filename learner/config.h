@@ -55,8 +55,9 @@ struct SacConfig {
   // "vector" (the vector observation only; for tests and ablations).
   std::string encoder = "rays";
   std::string device = "cpu";  // "cpu" or "cuda" (refused with a message when unavailable)
-  int torch_threads = 0;       // torch intra-op threads (inter-op: 1; OpenBLAS 1); 0: 1, or in
-                               // `socnav train` a share of train.threads
+  int torch_threads = 0;       // the learner's threads: each update's batch is split over them
+                               // (torch itself runs 1 thread; OpenBLAS 1); 0: 1, or in
+                               // `socnav train` all of train.threads
   uint64_t seed = 0;           // initial weights and the policy's noise streams
   double gamma = 0.99;
   double tau = 0.005;  // Polyak factor of the target critics (and target encoder)

@@ -36,7 +36,7 @@ PacedLearner::~PacedLearner() {
 void PacedLearner::UpdateOnce() {
   {
     std::lock_guard<std::mutex> lk(locks_.replay);
-    replay_.Sample(cfg_.learner.batch_size, &batch_, learner_.uses_maps());
+    replay_.Sample(cfg_.learner.batch_size, &batch_, learner_.uses_maps(), learner_.pool());
   }
   SacLosses l;
   {

@@ -354,7 +354,7 @@ void ReplayBuffer::Add(const float* actions, const float* rewards, const uint8_t
   }
 }
 
-void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps) {
+void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps, ShardPool* pool) {
   const int64_t total = size();
   if (total <= 0) throw Error("replay: Sample from an empty buffer");
   out->Resize(batch, spec_);
@@ -369,8 +369,10 @@ void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps) {
     wsum += w[k];
   }
   if (!(wsum > 0)) throw Error("replay: every stored transition has priority 0");
-  const int64_t cells = spec_.map_bytes();
-  const int vs = spec_.vector_size;
+  // The rows are drawn in order (the stream does not depend on the threads), then copied out,
+  // split over the pool's threads: unpacking the maps is most of a sample's time.
+  drawn_rows_.resize(size_t(batch));
+  drawn_kinds_.resize(size_t(batch));
   for (int b = 0; b < batch; ++b) {
     double u = rng.Uniform() * wsum;
     int k = -1;
@@ -381,7 +383,22 @@ void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps) {
       u -= w[j];
     }
     const auto& list = members_[size_t(k)];
-    const int64_t row = list[size_t(rng.Below(list.size()))];
+    drawn_rows_[size_t(b)] = list[size_t(rng.Below(list.size()))];
+    drawn_kinds_[size_t(b)] = uint8_t(k);
+  }
+  if (!pool) {
+    CopyRows(0, batch, maps, out);
+    return;
+  }
+  const int n = pool->shards();
+  pool->Run([&](int s) { CopyRows(batch * s / n, batch * (s + 1) / n, maps, out); });
+}
+
+void ReplayBuffer::CopyRows(int lo, int hi, bool maps, ReplayBatch* out) const {
+  const int64_t cells = spec_.map_bytes();
+  const int vs = spec_.vector_size;
+  for (int b = lo; b < hi; ++b) {
+    const int64_t row = drawn_rows_[size_t(b)];
     const int64_t next = s_->next[row];
     const int64_t f = next < 0 ? -next - 1 : -1;
     if (cells > 0 && maps) {
@@ -399,7 +416,7 @@ void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps) {
     out->actions[size_t(2 * b + 1)] = s_->action[2 * row + 1];
     out->rewards[size_t(b)] = s_->reward[row];
     out->terminated[size_t(b)] = (s_->flags[row] & kFlagTerminated) ? 1 : 0;
-    out->kinds[size_t(b)] = uint8_t(k);
+    out->kinds[size_t(b)] = drawn_kinds_[size_t(b)];
     out->demos[size_t(b)] = (s_->flags[row] & kFlagDemo) ? 1 : 0;
   }
 }

@@ -34,6 +34,7 @@
 
 #include "envs/batch_env.h"
 #include "learner/config.h"
+#include "learner/shard_pool.h"
 
 namespace socnav {
 
@@ -92,7 +93,9 @@ class ReplayBuffer {
 
   // Draws `batch` transitions; the buffer must hold at least one (size() > 0). With
   // maps = false the maps are not unpacked (SacLearner::uses_maps() is false: encoder vector).
-  void Sample(int batch, ReplayBatch* out, bool maps = true);
+  // With `pool`, the rows (drawn in order first, so the stream is the same) are copied out on
+  // its threads.
+  void Sample(int batch, ReplayBatch* out, bool maps = true, ShardPool* pool = nullptr);
 
   // Transitions that can be sampled now, and transitions added in total.
   int64_t size() const;
@@ -110,6 +113,7 @@ class ReplayBuffer {
 
  private:
   struct Store;
+  void CopyRows(int lo, int hi, bool maps, ReplayBatch* out) const;
   int64_t NewRow(const ObsView& obs, int env);
   void Unlink(int64_t row);
   void Link(int64_t row, int kind);
@@ -124,6 +128,8 @@ class ReplayBuffer {
   std::vector<uint64_t> pending_serial_;
   std::vector<std::vector<int32_t>> members_;  // per kind: rows of complete transitions
   int64_t row_writes_ = 0, final_writes_ = 0, added_ = 0, sample_calls_ = 0;
+  std::vector<int64_t> drawn_rows_;  // Sample's drawn rows and their kinds
+  std::vector<uint8_t> drawn_kinds_;
   uint64_t serial_ = 0;
 };
 

@@ -1,4 +1,5 @@
-// SAC networks, update, inference and checkpoints: the only translation unit with torch.
+// The SAC learner: its update, inference copies, checkpoints (the payload; the container is
+// learner/checkpoint_format.cc) and weight averaging. Networks: learner/networks.h.
 #include "learner/sac.h"
 
 #include <dlfcn.h>
@@ -8,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <mutex>
@@ -17,8 +19,10 @@
 #include "core/files.h"
 #include "core/rng.h"
 #include "envs/sensor.h"
+#include "learner/checkpoint_format.h"
 #include "learner/checkpoint_info.h"
-#include "learner/rays.h"
+#include "learner/networks.h"
+#include "learner/shard_pool.h"
 
 namespace socnav {
 namespace {
@@ -26,10 +30,6 @@ namespace {
 namespace nn = torch::nn;
 using torch::Tensor;
 
-constexpr int kActionDim = 2;
-constexpr char kCkptMagic[8] = {'S', 'N', 'S', 'A', 'C', 'C', 'K', 'P'};
-constexpr uint32_t kCkptVersion = 1;
-constexpr char kPolicyKind[] = "sac_policy";  // an actor-only export
 // Noise streams (Rng k1): the learner's updates and acting, a policy copy's acting.
 constexpr uint64_t kUpdateStream = 0x0d;
 constexpr uint64_t kLearnerActStream = 0xac;
@@ -44,265 +44,6 @@ torch::Device ResolveDevice(const std::string& name) {
     return torch::Device(torch::kCUDA, 0);
   }
   return torch::Device(torch::kCPU);
-}
-
-// ---------------------------------------------------------------------------------------------
-// Encoders. Input: what Prepare put on the device; output: [B, out_dim] features.
-struct EncoderInput {
-  Tensor local, ped;  // uint8 [B, 1, N, N] codes (map encoders)
-  Tensor rays;        // float [B, rays] (rays encoder)
-  Tensor vec;         // float [B, V]
-};
-
-class EncoderBase : public nn::Module {
- public:
-  virtual Tensor Forward(const EncoderInput& in) = 0;
-  virtual bool has_weights() const { return false; }
-  int64_t out_dim = 0;
-};
-
-// Local codes 0/1/2 -> 0 (unknown), +1 (free), -1 (occupied), exactly: 2.5 c - 1.5 c^2.
-Tensor DecodeLocal(const Tensor& codes) {
-  const Tensor c = codes.to(torch::kFloat);
-  return c * (2.5f - 1.5f * c);
-}
-
-class VectorEncoder : public EncoderBase {
- public:
-  explicit VectorEncoder(const ObsSpec& spec) { out_dim = spec.vector_size; }
-  Tensor Forward(const EncoderInput& in) override { return in.vec; }
-};
-
-class RaysEncoder : public EncoderBase {
- public:
-  RaysEncoder(const ObsSpec& spec, int rays) { out_dim = rays + spec.vector_size; }
-  Tensor Forward(const EncoderInput& in) override { return torch::cat({in.rays, in.vec}, 1); }
-};
-
-class CnnEncoder : public EncoderBase {
- public:
-  CnnEncoder(const ObsSpec& spec, int feature_dim) {
-    conv1_ = register_module("conv1", nn::Conv2d(nn::Conv2dOptions(2, 16, 8).stride(4)));
-    conv2_ = register_module("conv2", nn::Conv2d(nn::Conv2dOptions(16, 32, 4).stride(2)));
-    conv3_ = register_module("conv3", nn::Conv2d(nn::Conv2dOptions(32, 32, 3).stride(1)));
-    int s = (spec.map_cells - 8) / 4 + 1;
-    s = (s - 4) / 2 + 1;
-    s = s - 2;
-    if (s < 1) throw ConfigError("learner.encoder=cnn: the maps are too small for its kernels");
-    fc_ = register_module("fc", nn::Linear(int64_t(32) * s * s, feature_dim));
-    norm_ = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({feature_dim})));
-    out_dim = feature_dim + spec.vector_size;
-  }
-  bool has_weights() const override { return true; }
-  Tensor Forward(const EncoderInput& in) override {
-    Tensor x = torch::cat({DecodeLocal(in.local), in.ped.to(torch::kFloat)}, 1);
-    x = torch::relu(conv1_(x));
-    x = torch::relu(conv2_(x));
-    x = torch::relu(conv3_(x));
-    // LayerNorm + tanh bound the features whatever the conv scale (pixel-SAC practice).
-    x = torch::tanh(norm_(fc_(x.flatten(1))));
-    return torch::cat({x, in.vec}, 1);
-  }
-
- private:
-  nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, conv3_{nullptr};
-  nn::Linear fc_{nullptr};
-  nn::LayerNorm norm_{nullptr};
-};
-
-// The paper's encoder (reference notes 6.1), with our 26-float vector split into its parts.
-class PaperEncoder : public EncoderBase {
- public:
-  PaperEncoder(const ObsSpec& spec, int feature_dim) {
-    if (spec.vector_size != kVectorObsSize)
-      throw ConfigError(
-          "learner.encoder=paper needs the protocol's 26-float vector observation "
-          "(no appended sensor.memory slots)");
-    const int64_t f = feature_dim;
-    for (int m = 0; m < 2; ++m) {
-      const std::string p = m == 0 ? "local_" : "ped_";
-      auto& c = cnn_[m];
-      c.conv1 = register_module(p + "conv1", nn::Conv2d(nn::Conv2dOptions(1, 64, 5).stride(2)));
-      c.conv2 = register_module(p + "conv2", nn::Conv2d(nn::Conv2dOptions(64, 64, 5).stride(1)));
-      c.conv3 = register_module(p + "conv3", nn::Conv2d(nn::Conv2dOptions(64, 32, 3).stride(2)));
-      int s = (spec.map_cells - 5) / 2 + 1;
-      s = s - 4;
-      s = (s - 3) / 2 + 1;
-      if (s < 1) throw ConfigError("learner.encoder=paper: the maps are too small");
-      c.fc = register_module(p + "fc", nn::Linear(int64_t(32) * s * s, f));
-    }
-    goal_ = register_module("goal", nn::Linear(2, f));
-    waypoints_ = register_module("waypoints", nn::Linear(2 * kObsWaypoints, f));
-    action_ = register_module("action", nn::Linear(2, f));
-    peds_ = register_module("peds", nn::Linear(kObsPeds * kObsPedFields, f));
-    fuse_ = register_module("fuse", nn::Linear(6 * f, f));
-    out_dim = f;
-  }
-  bool has_weights() const override { return true; }
-  Tensor Forward(const EncoderInput& in) override {
-    auto map = [](Cnn& c, const Tensor& x) {
-      Tensor y = torch::relu(c.conv1(x));
-      y = torch::relu(c.conv2(y));
-      y = torch::relu(c.conv3(y));
-      return torch::relu(c.fc(y.flatten(1)));
-    };
-    const Tensor& v = in.vec;
-    const Tensor parts[] = {
-        torch::relu(goal_(v.narrow(1, kObsGoalOffset, 2))),
-        torch::relu(waypoints_(v.narrow(1, kObsWaypointOffset, 2 * kObsWaypoints))),
-        map(cnn_[0], DecodeLocal(in.local)),
-        torch::relu(action_(v.narrow(1, kObsPrevActionOffset, 2))),
-        map(cnn_[1], in.ped.to(torch::kFloat) * -2.f + 1.f),  // free +1, pedestrian -1
-        torch::relu(peds_(v.narrow(1, kObsPedOffset, kObsPeds * kObsPedFields)))};
-    return torch::relu(fuse_(torch::cat(parts, 1)));
-  }
-
- private:
-  struct Cnn {
-    nn::Conv2d conv1{nullptr}, conv2{nullptr}, conv3{nullptr};
-    nn::Linear fc{nullptr};
-  };
-  Cnn cnn_[2];
-  nn::Linear goal_{nullptr}, waypoints_{nullptr}, action_{nullptr}, peds_{nullptr}, fuse_{nullptr};
-};
-
-std::shared_ptr<EncoderBase> MakeEncoder(const SacConfig& c, const ObsSpec& spec) {
-  if (c.encoder == "vector") return std::make_shared<VectorEncoder>(spec);
-  if (spec.map_cells < 2)
-    throw ConfigError("learner.encoder=" + c.encoder +
-                      " needs ego maps; this observation has "
-                      "none (use learner.encoder=vector)");
-  if (c.encoder == "rays")
-    return std::make_shared<RaysEncoder>(spec, c.rays.count * RayFeatures::kPerRay);
-  if (c.encoder == "cnn") return std::make_shared<CnnEncoder>(spec, c.feature_dim);
-  if (c.encoder == "paper") return std::make_shared<PaperEncoder>(spec, c.feature_dim);
-  throw ConfigError("learner.encoder: unknown encoder '" + c.encoder + "'");
-}
-
-// Host-side preparation: the uint8 maps (or the ray features) and the vector onto the device.
-class Preparer {
- public:
-  Preparer(const SacConfig& c, const ObsSpec& spec, torch::Device device)
-      : spec_(spec), device_(device), encoder_(c.encoder) {
-    if (c.encoder == "rays") rays_ = std::make_unique<RayFeatures>(c.rays, spec.map_cells);
-  }
-  EncoderInput operator()(const ObsView& obs, int n) {
-    EncoderInput in;
-    const int64_t b = n, cells = spec_.map_cells;
-    // from_blob does not copy: clone on the CPU (the caller's buffers change), copy to a GPU.
-    auto put = [&](Tensor t) { return device_.is_cpu() ? t.clone() : t.to(device_); };
-    in.vec = put(torch::from_blob(const_cast<float*>(obs.vector_obs), {b, spec_.vector_size},
-                                  torch::kFloat));
-    if (encoder_ == "rays") {
-      Tensor r = torch::empty({b, rays_->size()}, torch::kFloat);
-      rays_->Compute(obs.local_maps, obs.ped_maps, n, r.data_ptr<float>());
-      in.rays = device_.is_cpu() ? r : r.to(device_);
-    } else if (encoder_ == "cnn" || encoder_ == "paper") {
-      in.local = put(torch::from_blob(const_cast<uint8_t*>(obs.local_maps), {b, 1, cells, cells},
-                                      torch::kUInt8));
-      in.ped = put(torch::from_blob(const_cast<uint8_t*>(obs.ped_maps), {b, 1, cells, cells},
-                                    torch::kUInt8));
-    }
-    return in;
-  }
-
- private:
-  ObsSpec spec_;
-  torch::Device device_;
-  std::string encoder_;
-  std::unique_ptr<RayFeatures> rays_;
-};
-
-// ---------------------------------------------------------------------------------------------
-// Actor and critics.
-nn::Sequential Mlp(int64_t in, const std::vector<int>& hidden, int64_t out) {
-  nn::Sequential s;
-  for (int h : hidden) {
-    s->push_back(nn::Linear(in, h));
-    s->push_back(nn::ReLU());
-    in = h;
-  }
-  if (out > 0) s->push_back(nn::Linear(in, out));
-  // No hidden layers and no output (the actor's trunk with learner.hidden: []): the identity,
-  // as an empty Sequential cannot run forward.
-  if (s->is_empty()) s->push_back(nn::Identity());
-  return s;
-}
-
-// Xavier-uniform weights, zero biases (the reference's actor and critic initialisation).
-void XavierInit(nn::Module& m) {
-  torch::NoGradGuard guard;
-  for (auto& p : m.named_parameters()) {
-    if (p.key().find("weight") != std::string::npos)
-      nn::init::xavier_uniform_(p.value());
-    else
-      nn::init::zeros_(p.value());
-  }
-}
-
-// log pi of a = tanh(u), u = mean + std eps: the Gaussian log density of u minus
-// sum log(1 - tanh(u)^2), the latter as 2 (log 2 - u - softplus(-2u)) (exact, stable).
-Tensor SquashedLogProb(const Tensor& u, const Tensor& log_std, const Tensor& eps) {
-  const double half_log_2pi = 0.5 * std::log(2.0 * M_PI);
-  const Tensor gauss = (-0.5 * eps.pow(2) - log_std - half_log_2pi).sum(1, true);
-  const Tensor jac = (2.0 * (std::log(2.0) - u - torch::softplus(-2.0 * u))).sum(1, true);
-  return gauss - jac;
-}
-
-struct ActorImpl : nn::Module {
-  ActorImpl(int64_t in, const SacConfig& c)
-      : log_std_min(c.log_std_min), log_std_max(c.log_std_max) {
-    trunk = register_module("trunk", Mlp(in, c.hidden, 0));
-    const int64_t h = c.hidden.empty() ? in : c.hidden.back();
-    mean = register_module("mean", nn::Linear(h, kActionDim));
-    log_std = register_module("log_std", nn::Linear(h, kActionDim));
-    XavierInit(*this);
-  }
-  std::pair<Tensor, Tensor> Heads(const Tensor& x) {
-    const Tensor h = trunk->forward(x);
-    return {mean(h), torch::clamp(log_std(h), log_std_min, log_std_max)};
-  }
-  // Reparameterised sample with given noise: (action, log pi [B, 1]).
-  std::pair<Tensor, Tensor> Sample(const Tensor& x, const Tensor& eps) {
-    auto [mu, ls] = Heads(x);
-    return Squash(mu, ls, eps);
-  }
-  static std::pair<Tensor, Tensor> Squash(const Tensor& mu, const Tensor& ls, const Tensor& eps) {
-    const Tensor u = mu + ls.exp() * eps;
-    return {torch::tanh(u), SquashedLogProb(u, ls, eps)};
-  }
-  nn::Sequential trunk{nullptr};
-  nn::Linear mean{nullptr}, log_std{nullptr};
-  double log_std_min, log_std_max;
-};
-TORCH_MODULE(Actor);
-
-struct CriticImpl : nn::Module {
-  CriticImpl(int64_t in, const SacConfig& c) {
-    q1 = register_module("q1", Mlp(in + kActionDim, c.hidden, 1));
-    q2 = register_module("q2", Mlp(in + kActionDim, c.hidden, 1));
-    XavierInit(*this);
-  }
-  std::pair<Tensor, Tensor> forward(const Tensor& feat, const Tensor& action) {
-    const Tensor x = torch::cat({feat, action}, 1);
-    return {q1->forward(x), q2->forward(x)};
-  }
-  nn::Sequential q1{nullptr}, q2{nullptr};
-};
-TORCH_MODULE(Critic);
-
-void HardCopy(const nn::Module& from, nn::Module& to) {
-  torch::NoGradGuard guard;
-  auto src = from.parameters(), dst = to.parameters();
-  for (size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i]);
-  auto sb = from.buffers(), db = to.buffers();
-  for (size_t i = 0; i < sb.size(); ++i) db[i].copy_(sb[i]);
-}
-
-void Polyak(const nn::Module& from, nn::Module& to, double tau) {
-  torch::NoGradGuard guard;
-  auto src = from.parameters(), dst = to.parameters();
-  for (size_t i = 0; i < src.size(); ++i) dst[i].mul_(1.0 - tau).add_(src[i], tau);
 }
 
 // n x dim standard normals from a counter-keyed stream, on the device.
@@ -388,151 +129,16 @@ void WriteActions(const Tensor& a, float* out) {
   std::memcpy(out, c.data_ptr<float>(), sizeof(float) * size_t(c.numel()));
 }
 
-// ---------------------------------------------------------------------------------------------
-// Checkpoint header: the architecture part of the config must match; the rest may change.
-YAML::Node ArchitectureNode(const SacConfig& c, const ObsSpec& spec) {
-  YAML::Node n;
-  n["encoder"] = c.encoder;
-  n["map_cells"] = spec.map_cells;
-  n["vector_size"] = spec.vector_size;
-  YAML::Node hidden;
-  for (int h : c.hidden) hidden.push_back(h);
-  n["hidden"] = hidden;
-  if (c.encoder == "cnn" || c.encoder == "paper") n["feature_dim"] = c.feature_dim;
-  if (c.encoder == "rays") {
-    n["rays.count"] = c.rays.count;
-    n["rays.fov_deg"] = c.rays.fov_deg;
-    n["rays.range_m"] = c.rays.range_m;
-    n["rays.cell_m"] = c.rays.cell_m;
-  }
-  n["log_std_min"] = c.log_std_min;
-  n["log_std_max"] = c.log_std_max;
-  return n;
-}
-
-std::string Emit(const YAML::Node& n) {
-  YAML::Emitter e;
-  e << YAML::Flow << n;
-  return e.c_str();
-}
-
-uint64_t HashBytes(std::string_view s, uint64_t h = 0x9ae16a3b2f90404fULL) {
-  for (unsigned char ch : s) h = (h ^ ch) * 0x100000001b3ULL;
-  return Mix64(h);
-}
-
-std::string Hex(uint64_t v) {
-  char b[20];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
-  return b;
-}
-
-void PutU64(std::string& s, uint64_t v) { s.append(reinterpret_cast<const char*>(&v), 8); }
-
-// Keys renamed since older checkpoints were written (learner.bc, sensor.memory): an old
-// header is read under the new names, so every checkpoint ever written still loads.
-void MoveKey(YAML::Node node, const char* old_key, const char* section, const char* key) {
-  if (!node.IsMap() || !node[old_key]) return;
-  node[section][key] = node[old_key];
-  node.remove(old_key);
-}
-
-void UpgradeHeader(YAML::Node& header) {
-  MoveKey(header["config"], "bc_weight", "bc", "weight");
-  MoveKey(header["config"], "bc_decay_updates", "bc", "decay_updates");
-  if (header["sensor"]) {
-    MoveKey(header["sensor"], "ped_memory_steps", "memory", "steps");
-    MoveKey(header["sensor"], "ped_memory_in_slots", "memory", "in_slots");
-  }
-}
-
-// The container: magic, version, the YAML header, the torch archive, a checksum over both.
-std::string WriteContainer(const YAML::Node& header_node, const std::string& body) {
-  YAML::Emitter e;
-  e << header_node;
-  const std::string header = e.c_str();
-  std::string out(kCkptMagic, 8);
-  out.append(reinterpret_cast<const char*>(&kCkptVersion), 4);
-  PutU64(out, header.size());
-  out += header;
-  PutU64(out, body.size());
-  out += body;
-  PutU64(out, HashBytes(body, HashBytes(header)));
-  return out;
-}
-
-struct ParsedCheckpoint {
-  YAML::Node header;
-  SacConfig config;
-  ObsSpec spec;
-  std::string payload;
-};
-
-// Validates magic, version, lengths and the checksum; parses the header and its config.
-ParsedCheckpoint ParseCheckpoint(const std::string& data, const std::string& source) {
-  auto fail = [&](const std::string& why) -> void { throw InputError(source, why); };
-  if (data.size() < 8 + 4 + 8 || std::memcmp(data.data(), kCkptMagic, 8) != 0)
-    fail("not a socnav SAC learner checkpoint");
-  uint32_t version;
-  std::memcpy(&version, data.data() + 8, 4);
-  if (version != kCkptVersion)
-    fail("checkpoint format version " + std::to_string(version) + ", this build reads version " +
-         std::to_string(kCkptVersion));
-  uint64_t header_len, payload_len, hash;
-  size_t at = 12;
-  std::memcpy(&header_len, data.data() + at, 8);
-  at += 8;
-  if (header_len > data.size() - at) fail("truncated checkpoint (header)");
-  const std::string header_text = data.substr(at, header_len);
-  at += header_len;
-  if (data.size() - at < 8) fail("truncated checkpoint");
-  std::memcpy(&payload_len, data.data() + at, 8);
-  at += 8;
-  if (payload_len > data.size() - at || data.size() - at - payload_len != 8)
-    fail("truncated checkpoint (payload)");
-  ParsedCheckpoint p;
-  p.payload = data.substr(at, payload_len);
-  std::memcpy(&hash, data.data() + at + payload_len, 8);
-  if (hash != HashBytes(p.payload, HashBytes(header_text)))
-    fail("checkpoint checksum mismatch: the file is corrupt");
-  try {
-    p.header = YAML::Load(header_text);
-    UpgradeHeader(p.header);
-    p.config = ConfigFromYaml<SacConfig>(p.header["config"]);
-    p.spec.map_cells = p.header["map_cells"].as<int>();
-    p.spec.vector_size = p.header["vector_size"].as<int>();
-    if (p.header["sensor"]) p.spec.sensor = Emit(p.header["sensor"]);
-  } catch (const std::exception& e) {
-    fail(std::string("bad checkpoint header: ") + e.what());
-  }
-  return p;
-}
-
-// What differs between the checkpoint's architecture and ours, or "" when they match.
-std::string ArchitectureMismatch(const ParsedCheckpoint& p, const SacConfig& c,
-                                 const ObsSpec& spec) {
-  const YAML::Node theirs = ArchitectureNode(p.config, p.spec), ours = ArchitectureNode(c, spec);
-  std::string diff;
-  auto add = [&](const std::string& key, const std::string& a, const std::string& b) {
-    diff += (diff.empty() ? "" : "; ") + key + " is " + a + " in the checkpoint, " + b + " here";
-  };
-  for (const auto& kv : ours) {
-    const std::string key = kv.first.as<std::string>();
-    const std::string mine = Emit(kv.second);
-    const std::string other = theirs[key] ? Emit(theirs[key]) : "absent";
-    if (mine != other) add(key, other, mine);
-  }
-  for (const auto& kv : theirs)
-    if (!ours[kv.first.as<std::string>()])
-      add(kv.first.as<std::string>(), Emit(kv.second), "absent");
-  return diff;
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
 void ApplyTorchThreads(int threads) {
-  torch::set_num_threads(std::max(1, threads));
+  // The learner's threads split its batch (SacLearner's shards); torch's intra-op pool stays at
+  // one thread. Its GEMMs call the BLAS, kept at one thread (below), so extra intra-op threads
+  // only split the small element-wise ops, and their fork-join costs more than it saves: two
+  // made an update slower (issue 27).
+  (void)threads;
+  torch::set_num_threads(1);
   static std::once_flag once;
   std::call_once(once, [] {
     try {
@@ -709,7 +315,7 @@ struct SacLearner::Impl {
     for (auto& p : target_critic->parameters()) p.set_requires_grad(false);
     log_alpha = torch::full({1}, std::log(c.init_alpha),
                             torch::TensorOptions().device(device).requires_grad(true));
-    std::vector<Tensor> critic_params = critic->parameters();
+    critic_params = critic->parameters();
     for (auto& p : encoder->parameters()) {
       // The reference's frozen encoder: no gradient is computed into it at all.
       if (c.freeze_encoder)
@@ -719,97 +325,68 @@ struct SacLearner::Impl {
     }
     critic_opt =
         std::make_unique<torch::optim::Adam>(critic_params, torch::optim::AdamOptions(c.critic_lr));
-    actor_opt = std::make_unique<torch::optim::Adam>(actor->parameters(),
-                                                     torch::optim::AdamOptions(c.actor_lr));
+    actor_params = actor->parameters();
+    actor_opt =
+        std::make_unique<torch::optim::Adam>(actor_params, torch::optim::AdamOptions(c.actor_lr));
     alpha_opt = std::make_unique<torch::optim::Adam>(std::vector<Tensor>{log_alpha},
                                                      torch::optim::AdamOptions(c.alpha_lr));
   }
 
+  // One update, its batch split into row shards that run on the pool's threads (torch's own
+  // intra-op pool is 1 thread: its GEMMs do not split, see ApplyTorchThreads). Each loss is a
+  // sum over rows divided by the whole batch size, so the shards' gradients add up to the
+  // gradient of the one-batch loss: the maths of the plain update, up to float summation order.
   SacLosses Update(const ReplayBatch& batch) {
     const int64_t b = batch.size;
-    const EncoderInput in = prepare(batch.obs(), int(b));
-    const EncoderInput next_in = prepare(batch.next_obs(), int(b));
-    auto host = [&](const float* p, int64_t cols) {
-      Tensor t = torch::from_blob(const_cast<float*>(p), {b, cols}, torch::kFloat);
-      return device.is_cpu() ? t.clone() : t.to(device);
-    };
-    const Tensor action = host(batch.actions.data(), kActionDim);
-    const Tensor reward = host(batch.rewards.data(), 1);
-    Tensor not_done =
-        torch::from_blob(const_cast<uint8_t*>(batch.terminated.data()), {b, 1}, torch::kUInt8)
-            .to(device)
-            .to(torch::kFloat)
-            .neg_()
-            .add_(1.0);
+    const int k = int(std::min<int64_t>(pool.shards(), b));
     const Tensor eps = UpdateNoise(noise_seed, uint64_t(updates), b, dp_rank, dp_world, device);
-    const Tensor eps_next = eps.narrow(0, 0, b), eps_pi = eps.narrow(0, b, b);
     const Tensor alpha = log_alpha.detach().exp();
     SacLosses out;
     out.alpha = alpha.item<double>();
-
-    // Critic target: the next action from the actor on the target encoder's features.
-    Tensor target;
-    {
-      torch::NoGradGuard guard;
-      const Tensor next_feat = target_encoder->Forward(next_in);
-      auto [next_a, next_logp] = actor->Sample(next_feat, eps_next);
-      auto [tq1, tq2] = target_critic->forward(next_feat, next_a);
-      target = reward + config.gamma * not_done * (torch::min(tq1, tq2) - alpha * next_logp);
-    }
-    const Tensor feat = encoder->Forward(in);
-    auto [q1, q2] = critic->forward(feat, action);
-    const Tensor critic_loss = torch::mse_loss(q1, target) + torch::mse_loss(q2, target);
-    critic_opt->zero_grad();
-    critic_loss.backward();
-    ReduceGradients(*critic_opt, reducer);
-    critic_opt->step();
-
-    // Actor on detached features, critics frozen (their weights get no gradient).
-    const Tensor feat_d = feat.detach();
-    for (auto& p : critic->parameters()) p.set_requires_grad(false);
-    auto [mu, ls] = actor->Heads(feat_d);
-    auto [pi, logp] = ActorImpl::Squash(mu, ls, eps_pi);
-    auto [pq1, pq2] = critic->forward(feat_d, pi);
-    const Tensor actor_loss = (alpha * logp - torch::min(pq1, pq2)).mean();
-    Tensor total_loss = actor_loss;
     const double bc_weight =
         config.bc.decay_updates > 0
             ? config.bc.weight *
                   std::max(0.0, 1.0 - double(updates) / double(config.bc.decay_updates))
             : config.bc.weight;
     out.bc_weight = bc_weight;
-    if (bc_weight > 0 &&
-        std::find(batch.demos.begin(), batch.demos.end(), 1) != batch.demos.end()) {
-      // Q-filtered behaviour cloning: pull tanh(mean) towards the demonstrations the critic
-      // rates above it.
-      const Tensor mean_a = torch::tanh(mu);
-      Tensor keep;
-      {
-        torch::NoGradGuard guard;
-        const Tensor demo =
-            torch::from_blob(const_cast<uint8_t*>(batch.demos.data()), {b, 1}, torch::kUInt8)
-                .to(device)
-                .to(torch::kFloat);
-        auto [d1, d2] = critic->forward(feat_d, action);
-        auto [m1, m2] = critic->forward(feat_d, mean_a.detach());
-        keep = demo * (torch::min(d1, d2) > torch::min(m1, m2)).to(torch::kFloat);
-      }
-      const double kept = keep.sum().item<double>();
-      out.bc_rows = kept / double(b);
-      if (kept > 0) {
-        const Tensor bc = ((mean_a - action).pow(2).sum(1, true) * keep).sum() / kept;
-        total_loss = actor_loss + bc_weight * bc;
-        out.bc = bc.item<double>();
-      }
+    const bool bc =
+        bc_weight > 0 && std::find(batch.demos.begin(), batch.demos.end(), 1) != batch.demos.end();
+
+    std::vector<UpdateShard> shards(static_cast<size_t>(k));
+    for (int s = 0; s < k; ++s) {
+      shards[s].first = b * s / k;
+      shards[s].rows = b * (s + 1) / k - shards[s].first;
     }
-    actor_opt->zero_grad();
-    total_loss.backward();
-    ReduceGradients(*actor_opt, reducer);
-    actor_opt->step();
+    // The critics: target, TD losses and their gradients, per shard.
+    pool.Run([&](int s) {
+      if (s < k) CriticShard(batch, eps, alpha, b, shards[s]);
+    });
+    StepWithShardGradients(*critic_opt, critic_params, shards);
+
+    // The actor on detached features, critics frozen (their weights get no gradient).
+    for (auto& p : critic->parameters()) p.set_requires_grad(false);
+    pool.Run([&](int s) {
+      if (s < k) ActorShard(batch, eps, alpha, b, bc, shards[s]);
+    });
+    // Q-filtered cloning divides by the rows it keeps over the whole batch.
+    double kept = 0;
+    for (const auto& sh : shards) kept += sh.kept;
+    if (bc) out.bc_rows = kept / double(b);
+    pool.Run([&](int s) {
+      if (s >= k) return;
+      UpdateShard& sh = shards[s];
+      Tensor loss = sh.actor_sum / double(b);
+      if (bc && kept > 0) loss = loss + (bc_weight / kept) * sh.bc_sum;
+      sh.grads = torch::autograd::grad({loss}, actor_params, {}, false, false, true);
+    });
+    StepWithShardGradients(*actor_opt, actor_params, shards);
     for (auto& p : critic->parameters()) p.set_requires_grad(true);
 
+    std::vector<Tensor> logps;
+    for (const auto& sh : shards) logps.push_back(sh.logp);
+    const Tensor logp = torch::cat(logps, 0);
     if (config.auto_entropy) {
-      const Tensor alpha_loss = -(log_alpha * (logp.detach() + config.target_entropy)).mean();
+      const Tensor alpha_loss = -(log_alpha * (logp + config.target_entropy)).mean();
       alpha_opt->zero_grad();
       alpha_loss.backward();
       ReduceGradients(*alpha_opt, reducer);
@@ -820,11 +397,103 @@ struct SacLearner::Impl {
     if (encoder->has_weights()) Polyak(*encoder, *target_encoder, config.tau);
     ++updates;
 
-    out.critic = critic_loss.item<double>();
-    out.actor = actor_loss.item<double>();
-    out.entropy = -logp.detach().mean().item<double>();
-    out.q_mean = q1.detach().mean().item<double>();
+    for (const auto& sh : shards) {
+      out.critic += sh.critic;
+      out.actor += sh.actor / double(b);
+      out.q_mean += sh.q_sum / double(b);
+      if (bc && kept > 0) out.bc += sh.bc_value / kept;
+    }
+    out.entropy = -logp.mean().item<double>();
     return out;
+  }
+
+  // Rows [first, first + rows) of an update and what its phases hand on.
+  struct UpdateShard {
+    int64_t first = 0, rows = 0;
+    Tensor action, feat, logp, actor_sum, bc_sum;
+    std::vector<Tensor> grads;
+    double critic = 0, actor = 0, q_sum = 0, kept = 0, bc_value = 0;
+  };
+
+  Tensor HostRows(const float* p, const UpdateShard& sh, int64_t cols) const {
+    Tensor t =
+        torch::from_blob(const_cast<float*>(p + sh.first * cols), {sh.rows, cols}, torch::kFloat);
+    return device.is_cpu() ? t.clone() : t.to(device);
+  }
+  Tensor FlagRows(const std::vector<uint8_t>& v, const UpdateShard& sh) const {
+    return torch::from_blob(const_cast<uint8_t*>(v.data() + sh.first), {sh.rows, 1}, torch::kUInt8)
+        .to(device)
+        .to(torch::kFloat);
+  }
+
+  void CriticShard(const ReplayBatch& batch, const Tensor& eps, const Tensor& alpha, int64_t b,
+                   UpdateShard& sh) {
+    const int n = int(sh.rows), first = int(sh.first);
+    const EncoderInput in = prepare(batch.obs(), n, first);
+    const EncoderInput next_in = prepare(batch.next_obs(), n, first);
+    sh.action = HostRows(batch.actions.data(), sh, kActionDim);
+    const Tensor reward = HostRows(batch.rewards.data(), sh, 1);
+    const Tensor not_done = FlagRows(batch.terminated, sh).neg_().add_(1.0);
+    // Critic target: the next action from the actor on the target encoder's features.
+    Tensor target;
+    {
+      torch::NoGradGuard guard;
+      const Tensor next_feat = target_encoder->Forward(next_in);
+      auto [next_a, next_logp] = actor->Sample(next_feat, eps.narrow(0, sh.first, n));
+      auto [tq1, tq2] = target_critic->forward(next_feat, next_a);
+      target = reward + config.gamma * not_done * (torch::min(tq1, tq2) - alpha * next_logp);
+    }
+    sh.feat = encoder->Forward(in);
+    auto [q1, q2] = critic->forward(sh.feat, sh.action);
+    const Tensor loss = ((q1 - target).pow(2).sum() + (q2 - target).pow(2).sum()) / double(b);
+    sh.grads = torch::autograd::grad({loss}, critic_params, {}, false, false, true);
+    sh.critic = loss.item<double>();
+    sh.q_sum = q1.detach().sum().item<double>();
+  }
+
+  void ActorShard(const ReplayBatch& batch, const Tensor& eps, const Tensor& alpha, int64_t b,
+                  bool bc, UpdateShard& sh) {
+    const Tensor feat_d = sh.feat.detach();
+    sh.feat = Tensor();
+    auto [mu, ls] = actor->Heads(feat_d);
+    auto [pi, logp] = ActorImpl::Squash(mu, ls, eps.narrow(0, b + sh.first, sh.rows));
+    auto [pq1, pq2] = critic->forward(feat_d, pi);
+    sh.actor_sum = (alpha * logp - torch::min(pq1, pq2)).sum();
+    sh.actor = sh.actor_sum.item<double>();
+    sh.logp = logp.detach();
+    if (!bc) return;
+    // Q-filtered behaviour cloning: pull tanh(mean) towards the demonstrations the critic
+    // rates above it.
+    const Tensor mean_a = torch::tanh(mu);
+    Tensor keep;
+    {
+      torch::NoGradGuard guard;
+      const Tensor demo = FlagRows(batch.demos, sh);
+      auto [d1, d2] = critic->forward(feat_d, sh.action);
+      auto [m1, m2] = critic->forward(feat_d, mean_a.detach());
+      keep = demo * (torch::min(d1, d2) > torch::min(m1, m2)).to(torch::kFloat);
+    }
+    sh.kept = keep.sum().item<double>();
+    sh.bc_sum = ((mean_a - sh.action).pow(2).sum(1, true) * keep).sum();
+    sh.bc_value = sh.bc_sum.item<double>();
+  }
+
+  // The shards' gradients summed into each parameter's .grad, averaged over the ranks, stepped.
+  void StepWithShardGradients(torch::optim::Optimizer& opt, const std::vector<Tensor>& params,
+                              std::vector<UpdateShard>& shards) {
+    torch::NoGradGuard guard;
+    for (size_t i = 0; i < params.size(); ++i) {
+      Tensor g;
+      for (auto& sh : shards) {
+        if (!sh.grads[i].defined()) continue;
+        g = g.defined() ? g.add_(sh.grads[i]) : sh.grads[i];
+      }
+      Tensor p = params[i];
+      p.mutable_grad() = g.defined() ? g : torch::zeros_like(p);
+    }
+    for (auto& sh : shards) sh.grads.clear();
+    ReduceGradients(opt, reducer);
+    opt.step();
   }
 
   std::string Serialize() const {
@@ -855,12 +524,12 @@ struct SacLearner::Impl {
 
     YAML::Node h;
     h["format"] = kCkptVersion;
-    h["kind"] = "sac_learner";
+    h["kind"] = kLearnerKind;
     h["encoder"] = config.encoder;
     h["map_cells"] = spec.map_cells;
     h["vector_size"] = spec.vector_size;
     if (!spec.sensor.empty()) h["sensor"] = YAML::Load(spec.sensor);
-    h["architecture_digest"] = Hex(HashBytes(Emit(ArchitectureNode(config, spec))));
+    h["architecture_digest"] = DigestHex(EmitFlow(ArchitectureNode(config, spec)));
     h["updates"] = updates;
     h["act_calls"] = act_calls;
     h["noise_seed"] = noise_seed;
@@ -878,7 +547,7 @@ struct SacLearner::Impl {
       throw InputError(source,
                        "an exported policy (actor only): it acts (sac:) but cannot resume training "
                        "or be averaged; use the run's learner checkpoint");
-    if (kind != "sac_learner") throw InputError(source, "not a SAC learner checkpoint");
+    if (kind != kLearnerKind) throw InputError(source, "not a SAC learner checkpoint");
     const std::string diff = ArchitectureMismatch(p, config, spec);
     if (!diff.empty()) throw InputError(source, "checkpoint does not match: " + diff);
     const std::string obs = ObservationMismatch(p.spec, spec);
@@ -933,6 +602,9 @@ struct SacLearner::Impl {
   Critic critic{nullptr}, target_critic{nullptr};
   Tensor log_alpha;
   std::unique_ptr<torch::optim::Adam> critic_opt, actor_opt, alpha_opt;
+  std::vector<Tensor> critic_params, actor_params;  // what each optimiser steps
+  // The update's threads: learner.torch_threads row shards (one on a GPU).
+  ShardPool pool{device.is_cpu() ? std::max(1, config.torch_threads) : 1};
   int64_t updates = 0;
   uint64_t act_calls = 0;
   uint64_t noise_seed = config.seed;  // the seed of the run that wrote the state (on Load)
@@ -1014,6 +686,44 @@ void AverageCheckpoints(const std::vector<std::filesystem::path>& inputs,
   result.Save(out);
 }
 
+ShardPool* SacLearner::pool() { return &impl_->pool; }
+
+double SacLearner::FlopsPerUpdate() const {
+  auto forward = [](const nn::Module& m) {
+    double f = 0;
+    for (const auto& sub : m.modules())
+      if (const auto* l = dynamic_cast<const nn::LinearImpl*>(sub.get()))
+        f += 2.0 * double(l->options.in_features()) * double(l->options.out_features());
+    return f;
+  };
+  const double a = forward(*impl_->actor), c = forward(*impl_->critic) / 2;
+  return double(impl_->config.batch_size) * (4 * a + 12 * c);
+}
+
+double SacLearner::GemmGflops(double seconds) {
+  const SacConfig& c = impl_->config;
+  const int64_t h = c.hidden.empty() ? 256 : *std::max_element(c.hidden.begin(), c.hidden.end());
+  ShardPool& pool = impl_->pool;
+  const int k = pool.shards();
+  std::vector<double> flops(size_t(k), 0);
+  const auto start = std::chrono::steady_clock::now();
+  pool.Run([&](int s) {
+    torch::NoGradGuard guard;
+    const int64_t rows = std::max<int64_t>(1, c.batch_size / k);
+    const Tensor x = torch::rand({rows, h}), w = torch::rand({h, h});
+    Tensor y = torch::empty({rows, h});
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() <
+           seconds) {
+      for (int i = 0; i < 10; ++i) torch::mm_out(y, x, w);
+      flops[size_t(s)] += 10 * 2.0 * double(rows) * double(h) * double(h);
+    }
+  });
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  double total = 0;
+  for (double f : flops) total += f;
+  return total / elapsed / 1e9;
+}
 int64_t SacLearner::updates() const { return impl_->updates; }
 bool SacLearner::uses_maps() const { return impl_->config.encoder != "vector"; }
 double SacLearner::alpha() const { return impl_->log_alpha.detach().exp().item<double>(); }
@@ -1050,7 +760,7 @@ nlohmann::json CheckpointInfo(const std::filesystem::path& path) {
   const std::string data = ReadFile(path);
   const ParsedCheckpoint p = ParseCheckpoint(data, path.string());
   const std::string kind = p.header["kind"].as<std::string>("");
-  if (kind != "sac_learner" && kind != kPolicyKind)
+  if (kind != kLearnerKind && kind != kPolicyKind)
     throw InputError(path.string(), "unknown checkpoint kind '" + kind + "'");
   nlohmann::json j;
   j["file"] = path.string();
@@ -1061,8 +771,8 @@ nlohmann::json CheckpointInfo(const std::filesystem::path& path) {
   j["map_cells"] = p.spec.map_cells;
   j["vector_size"] = p.spec.vector_size;
   j["hidden"] = p.config.hidden;
-  j["architecture_digest"] = Hex(HashBytes(Emit(ArchitectureNode(p.config, p.spec))));
-  j["config_digest"] = Hex(HashBytes(Emit(p.header["config"])));
+  j["architecture_digest"] = DigestHex(EmitFlow(ArchitectureNode(p.config, p.spec)));
+  j["config_digest"] = DigestHex(EmitFlow(p.header["config"]));
   nlohmann::json counters = nlohmann::json::object();
   for (const auto& kv : p.header["counters"])
     counters[kv.first.as<std::string>()] = kv.second.as<int64_t>();

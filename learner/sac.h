@@ -1,5 +1,6 @@
 #pragma once
-// Soft Actor-Critic for the local planner (torch-free header; torch lives in learner/sac.cc).
+// Soft Actor-Critic for the local planner (torch-free header; the torch code is learner/sac.cc
+// and learner/networks.cc).
 //
 // Networks. An observation encoder (SacConfig::encoder) feeds a tanh-squashed Gaussian actor
 // (log sigma clamped to [log_std_min, log_std_max]) and twin Q critics with Polyak-averaged
@@ -40,14 +41,16 @@
 
 #include "learner/config.h"
 #include "learner/replay.h"
+#include "learner/shard_pool.h"
 
 namespace socnav {
 
-// Sets the torch intra-op threads to `threads`, the inter-op threads to 1 (once per process)
-// and OpenBLAS to 1 thread when libopenblas is loaded (threaded OpenBLAS beside torch's OpenMP
-// oversubscribes the cores; scripts also export OPENBLAS_NUM_THREADS=1), and makes glibc keep
-// freed large blocks (torch's per-update buffers) instead of unmapping them. Call it once at
-// start-up, before any torch work.
+// Sets torch's intra-op and inter-op threads to 1 (once per process) and OpenBLAS to 1 thread
+// when libopenblas is loaded (threaded OpenBLAS beside torch's OpenMP oversubscribes the cores;
+// scripts also export OPENBLAS_NUM_THREADS=1), and makes glibc keep freed large blocks (torch's
+// per-update buffers) instead of unmapping them. A learner's own threads (learner.torch_threads)
+// split each update's batch instead (SacLearner). `threads` is accepted for callers that pass
+// the learner's count. Call it once at start-up, before any torch work.
 void ApplyTorchThreads(int threads);
 bool CudaAvailable();
 
@@ -129,7 +132,9 @@ class SacLearner {
 
   // As SacPolicy::Act, with the learner's current networks.
   void Act(const ObsView& obs, int n, bool deterministic, float* actions);
-  // One gradient step of the critics, the actor and alpha, then the Polyak update.
+  // One gradient step of the critics, the actor and alpha, then the Polyak update. The batch
+  // is split into config().torch_threads row shards that run in parallel; their gradients sum
+  // to the one-batch gradient (the same maths, up to float summation order).
   SacLosses Update(const ReplayBatch& batch);
 
   std::unique_ptr<SacPolicy> MakePolicy() const;
@@ -145,6 +150,19 @@ class SacLearner {
   std::string SaveToString() const;
   void LoadFromString(const std::string& data, const std::string& source);
 
+  // Floating-point operations of one update in the actor's and critics' linear layers, counted
+  // from their shapes at the configured batch: per row 4 A + 12 C, with A the actor's and C one
+  // critic's forward pass (the target pass A + 2C; the critics' forward and backward 6C; the
+  // actor's forward and backward 3A, through the critics 4C). An encoder's own layers and the
+  // cloning term are not counted.
+  double FlopsPerUpdate() const;
+  // The float32 GEMM rate (GFLOP/s) of this machine at the learner's largest layer
+  // (batch x hidden times hidden x hidden), each of the update's threads multiplying its
+  // shard's rows at once, for about `seconds`: the ceiling FlopsPerUpdate() x updates/s is
+  // measured against.
+  double GemmGflops(double seconds);
+  // The update's threads, for work beside it (ReplayBuffer::Sample's copy-out).
+  ShardPool* pool();
   // Whether the encoder reads the maps (replay.Sample(..., learner.uses_maps()) skips them).
   bool uses_maps() const;
   int64_t updates() const;

@@ -53,22 +53,19 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
   c.env.split = "train";
   if (c.env.scenes == "auto")
     c.env.scenes = ResolveAutoSceneSet("train", ResolveMapsDir(c.maps.dir));
-  // One thread budget (train.threads) for collection and the learner: half each unless one is
-  // set explicitly (then the other gets the rest); both all of it when they take turns.
+  // One thread budget (train.threads), shared by need: collection and the learner each get all
+  // of it unless set explicitly. Each side sleeps while it waits for the other (the learner's
+  // shard threads on a condition variable, the env threads after their parallel region), so
+  // a learner-bound run (updates_per_step high) gives the learner every core and a
+  // collection-bound one gives collection every core.
   int budget =
       c.train.threads > 0 ? c.train.threads : std::max(1, int(std::thread::hardware_concurrency()));
-  // A data-parallel rank takes its share of the node's budget (with one thread each, its
-  // collection and learner threads share it).
+  // A data-parallel rank takes its share of the node's budget.
   const int local_ranks = DistEnvFromEnvironment().local_world_size;
   if (local_ranks > 1) budget = std::max(1, budget / local_ranks);
-  if (c.learner.torch_threads == 0)
-    c.learner.torch_threads =
-        c.train.synchronous ? budget
-                            : std::max(1, c.env.threads > 0 ? budget - c.env.threads : budget / 2);
-  if (c.env.threads == 0)
-    c.env.threads = c.train.synchronous ? budget : std::max(1, budget - c.learner.torch_threads);
-  const int used = c.train.synchronous ? std::max(c.env.threads, c.learner.torch_threads)
-                                       : c.env.threads + c.learner.torch_threads;
+  if (c.learner.torch_threads == 0) c.learner.torch_threads = budget;
+  if (c.env.threads == 0) c.env.threads = budget;
+  const int used = std::max(c.env.threads, c.learner.torch_threads);
   if (c.train.threads > 0 && local_ranks == 1 && used > c.train.threads)
     throw ConfigError("config: env.threads (" + std::to_string(c.env.threads) +
                       ") and learner.torch_threads (" + std::to_string(c.learner.torch_threads) +

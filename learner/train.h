@@ -81,9 +81,8 @@ struct TrainLoopConfig {
   int64_t budget_steps = 0;      // stop at this many env steps in total (0: no limit)
   double budget_minutes = 0;     // stop after this much wall-clock time this session (0: none)
   uint64_t seed = 0;             // random actions
-  // The thread budget (0: every core). Unless set explicitly, env.threads and
-  // learner.torch_threads are derived from it: the learner gets half (at least one), collection
-  // the rest; with `synchronous` both get all of it, as they take turns.
+  // The thread budget (0: every core), shared by need: unless set explicitly, env.threads and
+  // learner.torch_threads both get all of it, and each side sleeps while it waits for the other.
   int threads = 0;
   // Updates run on the collecting thread, interleaved at updates_per_step, and the global planner
   // uses its fixed-latency (eval) mode: a run is then a pure function of its config, and a

@@ -83,3 +83,8 @@ set_tests_properties(rvo2_reference_trajectories PROPERTIES
 
 # `import socnav` (python/): the pytest files of tests/python/, when the module is built.
 add_subdirectory(python)
+
+# tests/learner/sac_reference_test.cc checks the SAC update against a plain one written with torch.
+find_package(Torch REQUIRED)
+target_link_libraries(test_learner PRIVATE ${TORCH_LIBRARIES})
+target_compile_options(test_learner PRIVATE ${TORCH_CXX_FLAGS})

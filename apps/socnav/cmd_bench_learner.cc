@@ -63,6 +63,9 @@ int RunBenchLearner(const BenchLearnerArgs& args) {
       j["act_batch"] = r.act_batch;
       j["updates"] = r.updates;
       j["parameters"] = r.parameters;
+      j["flops_per_update"] = r.flops_per_update;
+      j["gflops"] = r.gflops;
+      j["gemm_gflops"] = r.gemm_gflops;
       j["hidden"] = c.hidden;
       j["torch_threads"] = c.torch_threads;
       j["device"] = c.device;
@@ -70,9 +73,11 @@ int RunBenchLearner(const BenchLearnerArgs& args) {
     } else {
       std::printf(
           "%-7s batch %d: %.1f updates/s (%.2f ms per update, of which sampling %.2f ms), "
-          "act %.2f ms for %d observations, %lld parameters, %d torch thread(s), %s\n",
+          "act %.2f ms for %d observations, %lld parameters, %d thread(s), %s; %.1f GFLOP/s "
+          "of a %.1f GFLOP/s GEMM\n",
           e.c_str(), args.batch, r.updates_per_s, r.update_ms, r.sample_ms, r.act_ms, r.act_batch,
-          static_cast<long long>(r.parameters), c.torch_threads, c.device.c_str());
+          static_cast<long long>(r.parameters), c.torch_threads, c.device.c_str(), r.gflops,
+          r.gemm_gflops);
     }
     std::fflush(stdout);
   }
@@ -88,7 +93,8 @@ void AddBenchLearnerCommand(CLI::App* bench, Runner* run) {
   cmd->add_option("--encoder", args->encoder, "rays | cnn | paper | vector | all (default all)")
       ->check(CLI::IsMember({"rays", "cnn", "paper", "vector", "all"}));
   cmd->add_option("--batch", args->batch, "batch size (default 256)");
-  cmd->add_option("--threads", args->threads, "torch intra-op threads (default 1)");
+  cmd->add_option("--threads", args->threads,
+                  "learner threads, over which each update's batch is split (default 1)");
   cmd->add_option("--seconds", args->seconds, "timed seconds per encoder (default 10)");
   cmd->add_option("--fill", args->fill, "synthetic transitions in the replay (default 20000)");
   cmd->add_option("--device", args->device, "cpu | cuda (default cpu)")
