@@ -18,8 +18,9 @@ namespace {
 constexpr double kRes = 0.1;
 constexpr double kCheckInflationM = 0.25;  // maps.inflation_radius_m's default
 
-const char kUsage[] = "expected gen:<kind>:<seed>[:<size_m>] with kind corridors, caves, offices, "
-                      "halls or warehouse, e.g. gen:caves:7 or gen:halls:3:30";
+const char kUsage[] =
+    "expected gen:<kind>:<seed>[:<size_m>] with kind corridors, caves, offices, "
+    "halls or warehouse, e.g. gen:caves:7 or gen:halls:3:30";
 
 bool ParseU64(const std::string& text, uint64_t* out) {
   if (text.empty() || text.size() > 20 ||
@@ -72,7 +73,8 @@ OccupancyGrid Corridors(Rng& rng, double size_m) {
     const Node s{rng.Int(margin, n - 1 - margin), rng.Int(margin, n - 1 - margin)};
     const Node* near = &nodes[0];
     for (const Node& q : nodes)
-      if (std::abs(q.x - s.x) + std::abs(q.y - s.y) < std::abs(near->x - s.x) + std::abs(near->y - s.y))
+      if (std::abs(q.x - s.x) + std::abs(q.y - s.y) <
+          std::abs(near->x - s.x) + std::abs(near->y - s.y))
         near = &q;
     const Node a = *near;
     const int r = Cells(rng.Uniform(0.4, 0.8));  // corridors 0.9-1.7 m wide
@@ -104,14 +106,16 @@ OccupancyGrid Caves(Rng& rng, double size_m) {
   std::vector<uint8_t> wall(size_t(m * m));
   for (int y = 0; y < m; ++y)
     for (int x = 0; x < m; ++x)
-      wall[size_t(y * m + x)] = x == 0 || y == 0 || x == m - 1 || y == m - 1 || rng.Uniform() < fill;
+      wall[size_t(y * m + x)] =
+          x == 0 || y == 0 || x == m - 1 || y == m - 1 || rng.Uniform() < fill;
   for (int p = 0; p < passes; ++p) {
     std::vector<uint8_t> next = wall;
     for (int y = 1; y < m - 1; ++y)
       for (int x = 1; x < m - 1; ++x) {
         int walls = 0;
         for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) walls += (dx || dy) && wall[size_t((y + dy) * m + x + dx)];
+          for (int dx = -1; dx <= 1; ++dx)
+            walls += (dx || dy) && wall[size_t((y + dy) * m + x + dx)];
         // The classic 4-5 rule: a wall with 4 or more wall neighbours stays, a free cell with 5
         // or more becomes one.
         next[size_t(y * m + x)] = wall[size_t(y * m + x)] ? walls >= 4 : walls >= 5;
@@ -138,10 +142,12 @@ void Furnish(OccupancyGrid& g, Rng& rng, int x0, int y0, int x1, int y1, int cou
   std::vector<std::array<int, 4>> placed;
   for (int tries = 0; tries < 20 * count && int(placed.size()) < count; ++tries) {
     const int kind = int(rng.Below(3));  // table, pillar, bench
-    const int w = kind == 0 ? Cells(rng.Uniform(0.8, 2.0))
-                            : kind == 1 ? Cells(rng.Uniform(0.3, 0.7)) : Cells(rng.Uniform(1.5, 3.0));
-    const int h = kind == 0 ? Cells(rng.Uniform(0.6, 1.4))
-                            : kind == 1 ? w : Cells(rng.Uniform(0.4, 0.6));
+    const int w = kind == 0   ? Cells(rng.Uniform(0.8, 2.0))
+                  : kind == 1 ? Cells(rng.Uniform(0.3, 0.7))
+                              : Cells(rng.Uniform(1.5, 3.0));
+    const int h = kind == 0   ? Cells(rng.Uniform(0.6, 1.4))
+                  : kind == 1 ? w
+                              : Cells(rng.Uniform(0.4, 0.6));
     const bool turn = rng.Below(2);
     const int fw = turn ? h : w, fh = turn ? w : h;
     if (x1 - x0 - 2 * gap <= fw || y1 - y0 - 2 * gap <= fh) continue;
@@ -297,7 +303,8 @@ int KeepLargestInflatedComponent(OccupancyGrid* grid, double inflation_m) {
   const Components comps = ConnectedComponents(w, h, InflatedFreeMask(*grid, inflation_m));
   const int largest = comps.largest();
   std::vector<uint8_t> in_largest(size_t(w * h), 0);
-  for (int i = 0; i < w * h; ++i) in_largest[size_t(i)] = largest >= 0 && comps.labels[i] == largest;
+  for (int i = 0; i < w * h; ++i)
+    in_largest[size_t(i)] = largest >= 0 && comps.labels[i] == largest;
   // A free cell stays when the robot's centre, inside the largest component, can be that close:
   // within the inflation (and a cell) of it.
   const std::vector<float> dist = DistanceTransformCells(w, h, in_largest);

@@ -2,11 +2,11 @@
 // The learner checkpoint's container (torch-free): magic, format version, a YAML header (the
 // config, the observation, counters), the torch archive as an opaque payload, and a checksum
 // over header and payload. learner/sac.cc writes and reads the payload.
+#include <yaml-cpp/yaml.h>
+
 #include <cstdint>
 #include <string>
 #include <string_view>
-
-#include <yaml-cpp/yaml.h>
 
 #include "learner/config.h"
 

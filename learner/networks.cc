@@ -145,8 +145,8 @@ EncoderInput Preparer::operator()(const ObsView& all, int n, int first) const {
   EncoderInput in;
   // from_blob does not copy: clone on the CPU (the caller's buffers change), copy to a GPU.
   auto put = [&](Tensor t) { return device_.is_cpu() ? t.clone() : t.to(device_); };
-  in.vec = put(torch::from_blob(const_cast<float*>(obs.vector_obs), {b, spec_.vector_size},
-                                torch::kFloat));
+  in.vec = put(
+      torch::from_blob(const_cast<float*>(obs.vector_obs), {b, spec_.vector_size}, torch::kFloat));
   if (encoder_ == "rays") {
     Tensor r = torch::empty({b, rays_->size()}, torch::kFloat);
     rays_->Compute(obs.local_maps, obs.ped_maps, n, r.data_ptr<float>());
@@ -154,8 +154,8 @@ EncoderInput Preparer::operator()(const ObsView& all, int n, int first) const {
   } else if (encoder_ == "cnn" || encoder_ == "paper") {
     in.local = put(torch::from_blob(const_cast<uint8_t*>(obs.local_maps), {b, 1, cells, cells},
                                     torch::kUInt8));
-    in.ped = put(torch::from_blob(const_cast<uint8_t*>(obs.ped_maps), {b, 1, cells, cells},
-                                  torch::kUInt8));
+    in.ped = put(
+        torch::from_blob(const_cast<uint8_t*>(obs.ped_maps), {b, 1, cells, cells}, torch::kUInt8));
   }
   return in;
 }

@@ -57,7 +57,8 @@ torch::nn::Sequential Mlp(int64_t in, const std::vector<int>& hidden, int64_t ou
 void XavierInit(torch::nn::Module& m);
 // log pi of a = tanh(u), u = mean + std eps: the Gaussian log density of u minus
 // sum log(1 - tanh(u)^2), the latter as 2 (log 2 - u - softplus(-2u)) (exact, stable).
-torch::Tensor SquashedLogProb(const torch::Tensor& u, const torch::Tensor& log_std, const torch::Tensor& eps);
+torch::Tensor SquashedLogProb(const torch::Tensor& u, const torch::Tensor& log_std,
+                              const torch::Tensor& eps);
 
 struct ActorImpl : torch::nn::Module {
   ActorImpl(int64_t in, const SacConfig& c)
@@ -77,7 +78,9 @@ struct ActorImpl : torch::nn::Module {
     auto [mu, ls] = Heads(x);
     return Squash(mu, ls, eps);
   }
-  static std::pair<torch::Tensor, torch::Tensor> Squash(const torch::Tensor& mu, const torch::Tensor& ls, const torch::Tensor& eps) {
+  static std::pair<torch::Tensor, torch::Tensor> Squash(const torch::Tensor& mu,
+                                                        const torch::Tensor& ls,
+                                                        const torch::Tensor& eps) {
     const torch::Tensor u = mu + ls.exp() * eps;
     return {torch::tanh(u), SquashedLogProb(u, ls, eps)};
   }
@@ -93,7 +96,8 @@ struct CriticImpl : torch::nn::Module {
     q2 = register_module("q2", Mlp(in + kActionDim, c.hidden, 1));
     XavierInit(*this);
   }
-  std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& feat, const torch::Tensor& action) {
+  std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& feat,
+                                                  const torch::Tensor& action) {
     const torch::Tensor x = torch::cat({feat, action}, 1);
     return {q1->forward(x), q2->forward(x)};
   }

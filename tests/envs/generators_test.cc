@@ -106,12 +106,12 @@ std::filesystem::path WriteSet(const std::string& yaml) {
 }
 
 TEST(Generators, SceneSetGroupsCarryTheirWeights) {
-  const SceneSet s = LoadSceneSet(WriteSet(
-      "name: mix\nsplits:\n  train: [proc:1, {scenes: gen:caves:0..3, weight: 2}, "
-      "{scenes: [gen:halls:0, gen:warehouse:0]}]\n  val: [gen:offices:9]\n"));
-  EXPECT_EQ(s.train, (std::vector<std::string>{"proc:1", "gen:caves:0", "gen:caves:1",
-                                               "gen:caves:2", "gen:caves:3", "gen:halls:0",
-                                               "gen:warehouse:0"}));
+  const SceneSet s = LoadSceneSet(
+      WriteSet("name: mix\nsplits:\n  train: [proc:1, {scenes: gen:caves:0..3, weight: 2}, "
+               "{scenes: [gen:halls:0, gen:warehouse:0]}]\n  val: [gen:offices:9]\n"));
+  EXPECT_EQ(s.train,
+            (std::vector<std::string>{"proc:1", "gen:caves:0", "gen:caves:1", "gen:caves:2",
+                                      "gen:caves:3", "gen:halls:0", "gen:warehouse:0"}));
   EXPECT_EQ(s.train_weights, (std::vector<double>{1, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5}));
   EXPECT_EQ(s.val_weights, (std::vector<double>{1}));
   auto error = [](const std::string& yaml) -> std::string {
@@ -141,8 +141,7 @@ TEST(Generators, TheScheduleDrawsScenesInProportionToTheirWeights) {
   int halls = 0, total = 0;
   for (int round = 0; round < 10; ++round) {
     env.Reset();
-    for (int e = 0; e < env.num_envs(); ++e, ++total)
-      halls += env.record(e).scene == "gen:halls:0";
+    for (int e = 0; e < env.num_envs(); ++e, ++total) halls += env.record(e).scene == "gen:halls:0";
   }
   // 90 % expected; 500 draws put 85-95 % far outside chance for a uniform draw (50 %).
   EXPECT_GT(double(halls) / total, 0.85);

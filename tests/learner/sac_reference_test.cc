@@ -55,7 +55,8 @@ struct Reference {
 
   SacLosses Update(const ReplayBatch& batch, int64_t call) {
     const int64_t b = batch.size;
-    const EncoderInput in = prepare(batch.obs(), int(b)), next_in = prepare(batch.next_obs(), int(b));
+    const EncoderInput in = prepare(batch.obs(), int(b)),
+                       next_in = prepare(batch.next_obs(), int(b));
     const Tensor action =
         torch::from_blob(const_cast<float*>(batch.actions.data()), {b, 2}, torch::kFloat).clone();
     const Tensor reward =
@@ -162,10 +163,10 @@ std::vector<std::pair<std::string, Tensor>> Params(const std::string& checkpoint
                                                    const SacConfig& c, const ObsSpec& spec) {
   Reference r(c, spec, checkpoint);
   std::vector<std::pair<std::string, Tensor>> out;
-  for (auto [key, m] : std::vector<std::pair<std::string, nn::Module*>>{
-           {"actor", r.actor.ptr().get()},
-           {"critic", r.critic.ptr().get()},
-           {"target", r.target.ptr().get()}})
+  for (auto [key, m] :
+       std::vector<std::pair<std::string, nn::Module*>>{{"actor", r.actor.ptr().get()},
+                                                        {"critic", r.critic.ptr().get()},
+                                                        {"target", r.target.ptr().get()}})
     for (const auto& p : m->named_parameters()) out.emplace_back(key + "." + p.key(), p.value());
   out.emplace_back("log_alpha", r.log_alpha);
   return out;

@@ -484,25 +484,25 @@ TEST(TrainResumeTest, SynchronousResumeContinuesExactly) {
   fs::remove_all(dir);
 }
 
-TEST(TrainConfigTest, OneThreadBudget) {
-  TrainConfig c = LoadConfig<TrainConfig>("", {"train.threads=4"});
+TEST(TrainConfigTest, OneThreadBudgetSharedByNeed) {
+  // Collection and the learner each get the whole budget: each sleeps while it waits.
+  for (bool synchronous : {false, true}) {
+    TrainConfig c = LoadConfig<TrainConfig>("", {"train.threads=4"});
+    c.train.synchronous = synchronous;
+    const TrainConfig r = ResolveTrainConfig(c, "");
+    EXPECT_EQ(r.learner.torch_threads, 4);
+    EXPECT_EQ(r.env.threads, 4);
+  }
+  // Explicit values win, but not past the budget.
+  TrainConfig c = LoadConfig<TrainConfig>("", {"train.threads=4", "env.threads=3"});
   TrainConfig r = ResolveTrainConfig(c, "");
-  EXPECT_EQ(r.learner.torch_threads, 2);
-  EXPECT_EQ(r.env.threads, 2);
-  c.train.synchronous = true;
-  r = ResolveTrainConfig(c, "");
-  EXPECT_EQ(r.learner.torch_threads, 4);
-  EXPECT_EQ(r.env.threads, 4);
-  c = LoadConfig<TrainConfig>("", {"train.threads=2"});
-  r = ResolveTrainConfig(c, "");
-  EXPECT_EQ(r.learner.torch_threads, 1);
-  EXPECT_EQ(r.env.threads, 1);
-  // Explicit values win (the other gets the rest), but not past the budget.
-  c = LoadConfig<TrainConfig>("", {"train.threads=4", "env.threads=3"});
-  r = ResolveTrainConfig(c, "");
   EXPECT_EQ(r.env.threads, 3);
+  EXPECT_EQ(r.learner.torch_threads, 4);
+  c = LoadConfig<TrainConfig>("", {"train.threads=2", "learner.torch_threads=1"});
+  r = ResolveTrainConfig(c, "");
+  EXPECT_EQ(r.env.threads, 2);
   EXPECT_EQ(r.learner.torch_threads, 1);
-  c = LoadConfig<TrainConfig>("", {"train.threads=4", "env.threads=3", "learner.torch_threads=2"});
+  c = LoadConfig<TrainConfig>("", {"train.threads=4", "env.threads=5"});
   try {
     ResolveTrainConfig(c, "");
     FAIL();
