@@ -37,6 +37,7 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
       capacity_(std::max(config.crowd.peds_max, config.crowd.peds_min) + 1),
       crowd_(num_envs, capacity_),
       paths_(num_envs, capacity_) {
+  peds_max_ = config.crowd.peds_max;
   if (num_envs < 1)
     throw ConfigError("BatchEnv: num_envs must be at least 1, got " + std::to_string(num_envs));
   CheckWorldConfig(config);
@@ -135,10 +136,14 @@ EpisodeKey BatchEnv::ScheduledKey(int env) const {
     key.scene = int(std::upper_bound(scene_cdf_.begin(), scene_cdf_.end(), u) - scene_cdf_.begin());
     key.scene = std::min(key.scene, scenes - 1);
   }
-  key.num_peds = rng.Int(config_.crowd.peds_min, config_.crowd.peds_max);
+  key.num_peds = rng.Int(config_.crowd.peds_min, peds_max_);
   const std::string& mode = config_.crowd.mode;
   key.cooperative = mode == "coop" || (mode == "mixed" && rng.Below(2) == 0);
   return key;
+}
+
+void BatchEnv::set_peds_max(int peds_max) {
+  peds_max_ = std::clamp(peds_max, config_.crowd.peds_min, capacity_ - 1);
 }
 
 const Waypoint* BatchEnv::waypoints(int env) const {

@@ -140,6 +140,10 @@ class BatchEnv {
   // With auto_reset off, an env that ended stays ended (done() set) until ResetEnv; evaluation
   // uses this to hand out fixed episodes.
   void set_auto_reset(bool on) { auto_reset_ = on; }
+  // The largest pedestrian count the training schedule draws (crowd.peds_max at the start;
+  // clamped to [crowd.peds_min, capacity() - 1]): a curriculum raises it as training goes.
+  void set_peds_max(int peds_max);
+  int peds_max() const { return peds_max_; }
 
   // Steps every env that is not ended, reading actions().
   void Step();
@@ -220,6 +224,7 @@ class BatchEnv {
 
   WorldConfig config_;
   int num_envs_ = 0, capacity_ = 0, threads_ = 1, vector_size_ = kVectorObsSize;
+  int peds_max_ = 0;
   bool auto_reset_ = true;
   std::vector<std::string> scene_names_;
   std::vector<double> scene_cdf_;  // cumulative scene weights; empty: uniform

@@ -16,6 +16,7 @@ add_library(socnav_learner
   train.cc
   train_metrics.cc
   collector.cc
+  curriculum.cc
   paced_learner.cc
   run_folder.cc
   validation.cc

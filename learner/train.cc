@@ -150,6 +150,7 @@ class Trainer {
   TrainLocks locks_;
   std::unique_ptr<PacedLearner> paced_;
   std::unique_ptr<Collector> collector_;
+  std::unique_ptr<Curriculum> curriculum_;  // train.curriculum.enabled
   std::unique_ptr<MetricsLog> metrics_;
   ProgressLine progress_;
   TrainStats stats_;
@@ -205,6 +206,13 @@ Trainer::Trainer(const TrainConfig& cfg, const TrainOptions& options, DistGroup*
   // Each rank's collection samples its own noise stream (rank 0 keeps the one-process stream).
   policy_->set_noise(1 + uint64_t(rank_) * 0x10001, uint64_t(counters["noise_calls"]));
   collector_ = std::make_unique<Collector>(cfg, n_);
+  if (cfg.train.curriculum.enabled) {
+    curriculum_ =
+        std::make_unique<Curriculum>(cfg.train.curriculum, cfg.crowd.peds_min, cfg.crowd.peds_max);
+    if (counters.count("curriculum_level_e4"))
+      curriculum_->set_level(double(counters["curriculum_level_e4"]) / 1e4);
+    env_->set_peds_max(curriculum_->peds_max());
+  }
 
   if (rank_ == 0) {
     fs::create_directories(folder().checkpoints());
@@ -251,7 +259,9 @@ void Trainer::JoinGroup() {
 // uninterrupted run and a resumed one see the same episodes.
 std::unique_ptr<BatchEnv> Trainer::MakeEnv(int64_t at_steps) {
   if (at_steps > 0) world_.env.seed = Mix64(cfg_.env.seed ^ uint64_t(at_steps) ^ 0x7e5u);
-  return std::make_unique<BatchEnv>(world_, n_);
+  auto env = std::make_unique<BatchEnv>(world_, n_);
+  if (curriculum_) env->set_peds_max(curriculum_->peds_max());
+  return env;
 }
 
 bool Trainer::BudgetReached() const {
@@ -312,6 +322,10 @@ void Trainer::CollectStep() {
                  CurrentObs(*env_), FinalObs(*env_), kinds, collector_->demos());
   }
   episodes_ += collector_->CountEpisodes(*env_, stored, &stats_);
+  if (curriculum_) {
+    curriculum_->Observe(env_->finished());
+    env_->set_peds_max(curriculum_->peds_max());
+  }
   env_steps_ += int64_t(n_) * ranks_;  // every rank steps its n_ envs in lockstep
   if (!paced_->Collected(n_, env_steps_, options_.stop)) paced_->Stop();  // rethrows its error
 }
@@ -346,6 +360,10 @@ void Trainer::LogIfDue() {
   }
   losses.WriteTo(j, cfg_.learner.bc.weight > 0);
   j["alpha"] = alpha;
+  if (curriculum_) {
+    j["curriculum_level"] = curriculum_->level();
+    j["curriculum_peds_max"] = curriculum_->peds_max();
+  }
   j["env_steps_per_s"] = double(env_steps_ - steps_at_log_) / dt;
   j["updates_per_s"] = double(updates - updates_at_log_) / dt;
   j["replay_size"] = replay_->size();  // rank 0's shard
@@ -471,6 +489,8 @@ fs::path Trainer::WriteCheckpoint() {
             counters["noise_calls"] = int64_t(policy_->noise_calls());
           }
           if (best_sr_ >= 0) counters["best_val_sr_e4"] = int64_t(std::llround(best_sr_ * 1e4));
+          if (curriculum_)
+            counters["curriculum_level_e4"] = int64_t(std::llround(curriculum_->level() * 1e4));
           learner_->Save(tmp / RunFolder::kLearnerFile);
           state["updates"] = learner_->updates();
           for (const auto& [k, v] : counters) state[k] = v;

@@ -49,6 +49,7 @@
 #include "engine/takeover.h"
 #include "envs/batch_env.h"
 #include "learner/config.h"
+#include "learner/curriculum.h"
 #include "learner/dist.h"
 
 namespace socnav {
@@ -89,6 +90,7 @@ struct TrainLoopConfig {
   // resumed run (with checkpoint.replay) continues exactly as the uninterrupted one would.
   // Slower on two or more cores, since collection and learning no longer overlap.
   bool synchronous = false;
+  CurriculumConfig curriculum;  // learner/curriculum.h
   template <class V>
   void Visit(V& v) {
     v.Field("name", name);
@@ -113,6 +115,7 @@ struct TrainLoopConfig {
     v.Field("seed", seed);
     v.Field("threads", threads, Range{0, 1024});
     v.Field("synchronous", synchronous);
+    v.Field("curriculum", curriculum);
   }
 };
 

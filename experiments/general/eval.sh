@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The general preset's record (issue 28): every planner on Table I's test split and on the
+# held-out layouts of configs/eval/unseen.yaml, each evaluation kept as
+# experiments/results/general/eval/<split>/<row>/summary.json (a kept one is not rerun), then
+# table.md / table.json (table.py). Policies are the committed exports under
+# experiments/results/general/policies/ (general-s<seed>.ckpt), Table I's and the sweep's.
+#
+#   bash experiments/general/eval.sh [--socnav BIN] [--jobs N]
+set -euo pipefail
+root="$(cd "$(dirname "$0")/../.." && pwd)"
+socnav="$root/build/apps/socnav/socnav" jobs=1
+while (($#)); do
+  case "$1" in
+    --socnav) socnav="$2"; shift 2 ;;
+    --jobs) jobs="$2"; shift 2 ;;
+    *) echo "general/eval.sh: unknown option '$1'" >&2; exit 2 ;;
+  esac
+done
+cd "$root"  # configs/eval/unseen.yaml names the Willow map relative to the repository root
+export OPENBLAS_NUM_THREADS=1
+res=experiments/results/general
+t1=experiments/results/table1/policies
+sweep=experiments/sweeps/rrl-memory-lr-ratio/policies
+
+# row name, local planner, global planner
+rows=(dwa:dwa:none dwa-ppp:dwa:ppp straight:straight:none straight-ppp:straight:ppp)
+for p in "$res"/policies/general-s*.ckpt; do
+  [ -e "$p" ] || continue
+  s=$(basename "$p" .ckpt)
+  rows+=("$s:sac:$p:none" "$s-ppp:sac:$p:ppp")
+done
+for s in 0 5 6; do rows+=("tuned-s$s-ppp:sac:$sweep/tuned-s$s.ckpt:ppp"); done
+for s in 0 1 2; do rows+=("memory-s$s-ppp:sac:$t1/memory-s$s.ckpt:ppp"); done
+
+eval_one() {  # split config row local global
+  local dir="$res/eval/$1/$3"
+  [ -f "$dir/summary.json" ] && return 0
+  local tmp="runs/general-eval/$1/$3"
+  rm -rf "$tmp"
+  "$socnav" eval "$2" --local "$4" --global "$5" --out "$tmp" >/dev/null
+  mkdir -p "$dir"
+  cp "$tmp/summary.json" "$dir/summary.json.tmp" && mv "$dir/summary.json.tmp" "$dir/summary.json"
+  echo "general: $1 $3 $(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['pooled']['sr'])" "$dir/summary.json")"
+}
+
+for split in table1 unseen; do
+  for row in "${rows[@]}"; do
+    IFS=: read -r name local rest <<<"$row"
+    if [ "$local" = sac ]; then
+      ckpt="${rest%:*}" global="${rest##*:}" local="sac:$ckpt"
+    else
+      global="$rest"
+    fi
+    eval_one "$split" "configs/eval/$split.yaml" "$name" "$local" "$global" &
+    while (($(jobs -rp | wc -l) >= jobs)); do wait -n; done
+  done
+done
+wait
+/usr/bin/python3 experiments/general/table.py "$res"
