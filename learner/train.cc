@@ -1,5 +1,6 @@
 // The training engine (learner/train.h). Torch-free: it drives SacLearner and SacPolicy
-// through their headers, so only sac.cc pays torch's compile time.
+// through their headers, so only the torch files (networks.cc, sac.cc, dist.cc) pay torch's
+// compile time.
 #include "learner/train.h"
 
 #include <algorithm>
