@@ -11,7 +11,8 @@ Curriculum::Curriculum(const CurriculumConfig& config, int peds_min, int peds_ma
 }
 
 void Curriculum::Observe(const std::vector<EpisodeRecord>& finished) {
-  for (const EpisodeRecord& r : finished) set_level(level_ + (r.success ? config_.up : -config_.down));
+  for (const EpisodeRecord& r : finished)
+    set_level(level_ + (r.success ? config_.up : -config_.down));
 }
 
 int Curriculum::peds_max() const { return std::clamp(int(std::floor(level_)), lo_, hi_); }
