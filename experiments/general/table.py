@@ -83,7 +83,7 @@ def fmt(v):
 
 def main(results):
     rows = load(results)
-    paper = {}
+    paper, t1rows = {}, {}
     t1 = os.path.join(os.path.dirname(os.path.abspath(results)), "table1", "table1.json")
     if os.path.exists(t1):
         with open(t1) as f:
@@ -135,6 +135,26 @@ def main(results):
             + [fmt(u.get("sr")), fmt(u.get("coop_sr")), fmt(u.get("uncoop_sr")),
                fmt(e.get("unseen_halls_sr")), fmt(e.get("unseen_willow_sr")),
                str(p.get("sr", "–")), str(p.get("psv", "–"))]) + " |")
+    # The paper's own rows (Table I of the paper, through table1.json), for reference.
+    for key, r in (t1rows.items() if paper else []):
+        pp = r.get("paper")
+        if not pp or key in PAPER:
+            continue
+        lines.append("| " + " | ".join(
+            ["paper: " + r["label"], "–"] + [str(pp.get(c, "–")) for c in cols] + ["–"] * 5
+            + [str(pp.get("sr", "–")), str(pp.get("psv", "–"))]) + " |")
+    lines += ["", "Per training seed:", "",
+              "| planner | seed | SR | UnCoOp SR | PSV | unseen SR | halls SR | Willow SR |",
+              "|---|---|---|---|---|---|---|---|"]
+    for family in table:
+        for seed, v in sorted((k, v) for k, v in rows[family].items() if k is not None):
+            t, u, sc = v.get("table1", {}), v.get("unseen", {}), v.get("unseen_scenes", {})
+            halls = [x for k, x in sc.items() if k.startswith("gen:halls")]
+            willow = [x for k, x in sc.items() if "willow" in k]
+            cells = [t.get("sr"), t.get("uncoop_sr"), t.get("psv"), u.get("sr"),
+                     statistics.mean(halls) if halls else None, willow[0] if willow else None]
+            lines.append(f"| {table[family]['label']} | {seed} | " +
+                         " | ".join("–" if c is None else f"{c:.2f}" for c in cells) + " |")
     tmp = os.path.join(results, "table.md.tmp")
     with open(tmp, "w") as f:
         f.write("\n".join(lines) + "\n")
