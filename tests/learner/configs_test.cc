@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -32,12 +33,43 @@ TEST(Configs, EveryPresetLoadsAndResolves) {
   }
   for (const auto& e : fs::directory_iterator(kConfigs / "scenes")) {
     SCOPED_TRACE(e.path().string());
-    EXPECT_FALSE(LoadSceneSet(e.path()).train.empty());
+    const SceneSet set = LoadSceneSet(e.path());
+    // A held-out set (unseen.yaml) has a test split alone; a training set has all three.
+    EXPECT_FALSE(set.test.empty());
+    if (e.path().stem() != "unseen") EXPECT_FALSE(set.train.empty());
     ++scenes;
   }
   EXPECT_GE(train, 6);
   EXPECT_GE(eval, 4);
   EXPECT_GE(scenes, 2);
+}
+
+// The held-out layouts are in no training or validation split, and the general preset validates
+// on no test layout.
+TEST(Configs, HeldOutLayoutsStayOutOfTrainingAndValidation) {
+  const SceneSet unseen = LoadSceneSet(kConfigs / "scenes" / "unseen.yaml");
+  EXPECT_TRUE(unseen.train.empty());
+  EXPECT_TRUE(unseen.val.empty());
+  const std::set<std::string> held(unseen.test.begin(), unseen.test.end());
+  EXPECT_EQ(held.size(), 11u);
+  for (const auto& e : fs::directory_iterator(kConfigs / "scenes")) {
+    const SceneSet set = LoadSceneSet(e.path());
+    for (const auto* split : {&set.train, &set.val})
+      for (const auto& m : *split) {
+        EXPECT_EQ(held.count(m), 0u) << m << " in " << e.path();
+        EXPECT_NE(m.rfind("gen:halls", 0), 0u) << m << " in " << e.path();
+      }
+  }
+  const SceneSet general = LoadSceneSet(kConfigs / "scenes" / "general.yaml");
+  const SceneSet igibson = LoadSceneSet(kConfigs / "scenes" / "igibson.yaml");
+  const std::set<std::string> test(igibson.test.begin(), igibson.test.end());
+  const std::set<std::string> train(general.train.begin(), general.train.end());
+  EXPECT_EQ(general.test, igibson.test);
+  for (const auto& m : general.val) {
+    EXPECT_EQ(test.count(m), 0u) << m;
+    EXPECT_EQ(train.count(m), 0u) << m;
+  }
+  EXPECT_EQ(general.train.size(), 407u);
 }
 
 TEST(Configs, AMovedKeyNamesItsNewPlace) {
