@@ -199,6 +199,14 @@ OccupancyGrid LoadRosMap(const std::filesystem::path& yaml) {
   return grid;
 }
 
+std::filesystem::path FromCwdOrSource(const std::string& path) {
+  const std::filesystem::path p(path);
+  std::error_code ec;
+  if (p.is_absolute() || std::filesystem::exists(p, ec)) return p;
+  const std::filesystem::path in_source = std::filesystem::path(SOCNAV_SOURCE_DIR) / p;
+  return std::filesystem::exists(in_source, ec) ? in_source : p;
+}
+
 OccupancyGrid LoadMap(const std::string& spec, const std::filesystem::path& maps_dir) {
   if (spec.empty())
     throw InputError("", "empty map argument (a scene name, a .png, a .yaml or proc:<seed>)");
@@ -214,8 +222,16 @@ OccupancyGrid LoadMap(const std::string& spec, const std::filesystem::path& maps
   }
   const std::filesystem::path p = spec;
   const std::string ext = Lower(p.extension().string());
-  if (ext == ".yaml" || ext == ".yml") return LoadRosMap(p);
-  if (spec.find('/') != std::string::npos || !ext.empty()) return LoadIgibsonPng(p);
+  if (ext == ".yaml" || ext == ".yml") {
+    OccupancyGrid grid = LoadRosMap(FromCwdOrSource(spec));
+    grid.name = spec;
+    return grid;
+  }
+  if (spec.find('/') != std::string::npos || !ext.empty()) {
+    OccupancyGrid grid = LoadIgibsonPng(FromCwdOrSource(spec));
+    grid.name = spec;
+    return grid;
+  }
   // A bare scene name.
   const std::filesystem::path file = maps_dir / (spec + ".png");
   std::error_code ec;

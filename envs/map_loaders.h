@@ -20,6 +20,11 @@ std::filesystem::path ResolveMapsDir(const std::string& configured);
 
 OccupancyGrid LoadMap(const std::string& spec, const std::filesystem::path& maps_dir);
 
+// A relative file path as given when it exists from the working directory, else the same path
+// under the source tree when it exists there (the presets name files relative to the repository
+// root, and tests run from the build folder), else as given (for the error message).
+std::filesystem::path FromCwdOrSource(const std::string& path);
+
 OccupancyGrid LoadIgibsonPng(const std::filesystem::path& png);
 OccupancyGrid LoadRosMap(const std::filesystem::path& yaml);
 

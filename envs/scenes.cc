@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "envs/generators.h"
+#include "envs/map_loaders.h"
 
 namespace socnav {
 
@@ -115,7 +116,7 @@ SceneSet LoadSceneSet(const std::filesystem::path& path) {
 }
 
 std::filesystem::path ResolveSceneSetPath(const std::string& spec) {
-  const std::filesystem::path as_path(spec);
+  const std::filesystem::path as_path = FromCwdOrSource(spec);
   if (std::filesystem::exists(as_path)) return as_path;
   const auto builtin =
       std::filesystem::path(SOCNAV_SOURCE_DIR) / "configs" / "scenes" / (spec + ".yaml");
@@ -146,7 +147,7 @@ bool IsSceneSet(const std::string& spec) {
   const std::string ext = std::filesystem::path(spec).extension().string();
   if (ext != ".yaml" && ext != ".yml") return false;
   try {
-    const YAML::Node root = YAML::Load(ReadFile(spec));
+    const YAML::Node root = YAML::Load(ReadFile(FromCwdOrSource(spec)));
     return root.IsMap() && root["splits"].IsDefined();
   } catch (const YAML::Exception&) {
     return false;  // LoadMap gives the message
