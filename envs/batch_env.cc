@@ -42,11 +42,11 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
     throw ConfigError("BatchEnv: num_envs must be at least 1, got " + std::to_string(num_envs));
   CheckWorldConfig(config);
   if (maps.empty()) {
-    const auto dir = ResolveMapsDir(config.maps.dir);
-    Init(ResolveScenes(config.env.scenes, config.env.split, dir));
+    std::vector<double> w;
+    Init(ResolveScenes(config.env.scenes, config.env.split, ResolveMapsDir(config.maps.dir),
+                       nullptr, &w));
     // Weighted scene sets draw scenes in proportion to their weights; equal weights keep the
     // uniform draw (and the episodes it gives).
-    const std::vector<double> w = ResolveSceneWeights(config.env.scenes, config.env.split, dir);
     if (std::adjacent_find(w.begin(), w.end(), std::not_equal_to<>()) != w.end()) {
       double total = 0;
       for (double x : w) scene_cdf_.push_back(total += x);

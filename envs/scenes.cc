@@ -156,22 +156,19 @@ bool IsSceneSet(const std::string& spec) {
 
 }  // namespace
 
-std::vector<double> ResolveSceneWeights(const std::string& spec, const std::string& split,
-                                        const std::filesystem::path& maps_dir) {
-  const std::string set = spec == "auto" ? ResolveAutoSceneSet(split, maps_dir) : spec;
-  if (!IsSceneSet(set)) return {1.0};
-  return LoadSceneSet(ResolveSceneSetPath(set)).SplitWeights(split);
-}
-
 std::vector<std::string> ResolveScenes(const std::string& spec, const std::string& split,
-                                       const std::filesystem::path& maps_dir, std::string* note) {
+                                       const std::filesystem::path& maps_dir, std::string* note,
+                                       std::vector<double>* weights) {
   std::string set = spec, why;
   if (spec == "auto") set = ResolveAutoSceneSet(split, maps_dir, &why);
   if (!IsSceneSet(set)) {
     if (note) *note = "one map: " + spec;
+    if (weights) *weights = {1.0};
     return {spec};
   }
-  std::vector<std::string> maps = LoadSceneSet(ResolveSceneSetPath(set)).Split(split);
+  const SceneSet scene_set = LoadSceneSet(ResolveSceneSetPath(set));
+  std::vector<std::string> maps = scene_set.Split(split);
+  if (weights) *weights = scene_set.SplitWeights(split);
   if (note)
     *note = set + "/" + split + " (" + std::to_string(maps.size()) + ")" +
             (why.empty() ? "" : " (" + why + ")");

@@ -40,12 +40,11 @@ std::string ResolveAutoSceneSet(const std::string& split, const std::filesystem:
 // The one scene argument of every command (`env.scenes`, `--scenes SPEC`): a scene set -- a
 // name in configs/scenes/, "auto", or a scene-set YAML (name + splits) -- gives its `split`;
 // anything else is one map as LoadMap reads it (an iGibson name or PNG, a ROS map_server YAML,
-// proc:<seed>[:<size_m>]), used for every split. Returns the map specs; `note` says which.
+// proc:<seed>[:<size_m>]), used for every split. Returns the map specs; `note` says which, and
+// `weights` gets the schedule's weight of each map (all 1 for one map).
 std::vector<std::string> ResolveScenes(const std::string& spec, const std::string& split,
                                        const std::filesystem::path& maps_dir,
-                                       std::string* note = nullptr);
-// The schedule's weight of each map ResolveScenes gives (all 1 for one map).
-std::vector<double> ResolveSceneWeights(const std::string& spec, const std::string& split,
-                                        const std::filesystem::path& maps_dir);
+                                       std::string* note = nullptr,
+                                       std::vector<double>* weights = nullptr);
 
 }  // namespace socnav
