@@ -3,6 +3,9 @@
 # lives in learner/.
 add_library(socnav_engine
   render.cc
+  font.cc
+  episode_render.cc
+  animation.cc
   policies.cc
   takeover.cc
   records.cc
@@ -24,3 +27,6 @@ else()
   target_link_libraries(socnav_engine PUBLIC ${HDF5_C_LIBRARIES})
   target_compile_definitions(socnav_engine PUBLIC ${HDF5_C_DEFINITIONS} ${HDF5_DEFINITIONS})
 endif()
+# Animated episodes (engine/animation.h): Debian's giflib.
+find_package(GIF REQUIRED)
+target_link_libraries(socnav_engine PRIVATE GIF::GIF)

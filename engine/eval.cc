@@ -66,7 +66,17 @@ double Round4(double x) { return std::round(x * 1e4) / 1e4; }
 struct Stats {
   int64_t episodes = 0, success = 0, collision = 0, timeout = 0;
   int64_t steps = 0, psv_steps = 0, success_steps = 0;
+  // The guidelines' metrics as sums of values in units of 1e-4, so they too are exact; the
+  // pedestrian distances over episodes that had pedestrians.
+  std::map<std::string, int64_t> social;
+  int64_t with_peds = 0;
+  static int64_t Fixed(double v) { return std::llround(v * 1e4); }
   void Add(const EvalOutcome& o) {
+    ForEachSocialMetric(o.social, [&](const char* name, double v) { social[name] += Fixed(v); });
+    if (o.num_peds > 0) {
+      ++with_peds;
+      social["min_ped_dist_m"] += Fixed(o.min_ped_dist_m);
+    }
     ++episodes;
     success += o.success;
     collision += o.collision;
@@ -91,11 +101,33 @@ struct Stats {
     // TS: mean steps of the successful episodes; null when none succeeded.
     j["ts"] = success > 0 ? nlohmann::json(Round4(double(success_steps) / double(success)))
                           : nlohmann::json();
+    // Means over the episodes (min_ped_dist_m: over those with pedestrians; null: none).
+    nlohmann::json m = nlohmann::json::object();
+    for (const auto& [name, sum] : social) {
+      const int64_t count = name == "min_ped_dist_m" ? with_peds : episodes;
+      m[name] =
+          count > 0 ? nlohmann::json(Round4(double(sum) * 1e-4 / double(count))) : nlohmann::json();
+    }
+    j["social"] = m;
     return j;
   }
 };
 
 }  // namespace
+
+EvalOutcome OutcomeOf(int ordinal, const EpisodeRecord& r) {
+  EvalOutcome o;
+  o.ordinal = ordinal;
+  o.success = r.success;
+  o.collision = r.ped_collision;
+  o.timeout = r.timeout;
+  o.steps = r.steps;
+  o.psv_steps = r.psv_steps;
+  o.num_peds = r.num_peds;
+  o.min_ped_dist_m = r.num_peds > 0 ? r.min_ped_dist_m : -1;
+  o.social = r.social;
+  return o;
+}
 
 // -----------------------------------------------------------------------------------------------
 ResolvedEval ResolveEvalConfig(const EvalRunConfig& input) {

@@ -110,7 +110,12 @@ struct EvalOutcome {
   int ordinal = 0;
   bool success = false, collision = false, timeout = false;
   int steps = 0, psv_steps = 0;
+  int num_peds = 0;
+  double min_ped_dist_m = -1;  // -1: no pedestrians
+  SocialMetrics social;        // the guidelines' metrics (envs/social_metrics.h)
 };
+// The outcome of a finished episode's record.
+EvalOutcome OutcomeOf(int ordinal, const EpisodeRecord& r);
 
 // summary.json's object (sorted keys, percentages rounded to 4 decimals) and table.md.
 nlohmann::json Summarize(const EvalRunConfig& config, const std::vector<EvalEpisode>& episodes,

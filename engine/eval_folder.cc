@@ -136,6 +136,11 @@ std::map<int, PartialLine> LoadPartial(const fs::path& path, const std::vector<E
       p.outcome.timeout = r.at("timeout").get<bool>();
       p.outcome.steps = r.at("steps").get<int>();
       p.outcome.psv_steps = r.at("psv_steps").get<int>();
+      // The guidelines' metrics: absent (0) in a partial file of an older binary.
+      p.outcome.num_peds = ep.num_peds;
+      p.outcome.min_ped_dist_m = r.value("min_ped_dist_m", -1.0);
+      ForEachSocialMetric(p.outcome.social,
+                          [&](const char* name, double& v) { v = r.value(name, 0.0); });
       p.csv_row = j.at("csv").get<std::string>();
       out[ord] = std::move(p);
     } catch (const std::exception&) {
@@ -174,6 +179,10 @@ h5::File OpenTrajectoryFile(const fs::path& path, const EvalRunConfig& config,
   file->SetAttr("collision_radius_m", config.episode.collision_radius_m);
   file->SetAttr("goal_radius_m", config.episode.goal_radius_m);
   file->SetAttr("dt_s", config.robot.dt_s);
+  // What render-episode draws of the sensor: its field of view and rays.
+  file->SetAttr("sensor_fov_deg", config.sensor.fov_deg);
+  file->SetAttr("sensor_range_m", config.sensor.range_m);
+  file->SetAttr("sensor_num_rays", int64_t(config.sensor.ResolvedNumRays()));
   file->SetAttr("config", config_yaml);
   return std::move(*file);
 }
@@ -250,7 +259,7 @@ std::map<int, PartialLine> EvalFolder::LoadDone(const std::vector<EvalEpisode>& 
 
 PartialLine EvalFolder::Append(const EvalEpisode& ep, const EpisodeRecord& r) {
   PartialLine p;
-  p.outcome = {ep.ordinal, r.success, r.ped_collision, r.timeout, r.steps, r.psv_steps};
+  p.outcome = OutcomeOf(ep.ordinal, r);
   p.csv_row = EpisodesCsvRow(config_, ep, r);
   const std::string line = PartialJson(ep, r, p.csv_row) + "\n";
   std::fwrite(line.data(), 1, line.size(), partial_);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/font.h"
+
 namespace socnav {
 
 Rgb Mix(Rgb a, Rgb b, double t) {
@@ -68,10 +70,11 @@ void Canvas::Blend(int px, int py, Rgb color, double alpha) {
     p[2] = color.b;
     return;
   }
-  const double a = std::max(0.0, alpha);
-  p[0] = uint8_t(std::lround(p[0] * (1 - a) + color.r * a));
-  p[1] = uint8_t(std::lround(p[1] * (1 - a) + color.g * a));
-  p[2] = uint8_t(std::lround(p[2] * (1 - a) + color.b * a));
+  // In 1/256 steps with integers: rounding a double per channel cost most of a frame.
+  const int a = int(std::max(0.0, alpha) * 256 + 0.5), b = 256 - a;
+  p[0] = uint8_t((p[0] * b + color.r * a + 128) >> 8);
+  p[1] = uint8_t((p[1] * b + color.g * a + 128) >> 8);
+  p[2] = uint8_t((p[2] * b + color.b * a + 128) >> 8);
 }
 
 template <class Inside>
@@ -128,8 +131,12 @@ void Canvas::Disc(double x, double y, double radius_m, Rgb color, double alpha) 
 void Canvas::Ring(double x, double y, double radius_m, Rgb color, double width_px) {
   const double cx = PixelX(x), cy = PixelY(y);
   const double r = radius_m / resolution_ * scale_, half = std::max(0.5, width_px / 2);
-  Shade(cx - r - half, cy - r - half, cx + r + half, cy + r + half, color, 1.0,
-        [&](double px, double py) { return std::abs(std::hypot(px - cx, py - cy) - r) <= half; });
+  // |d - r| <= half as squares, without a square root per pixel.
+  const double lo = std::max(0.0, r - half), hi = r + half;
+  Shade(cx - hi, cy - hi, cx + hi, cy + hi, color, 1.0, [&](double px, double py) {
+    const double d2 = (px - cx) * (px - cx) + (py - cy) * (py - cy);
+    return d2 >= lo * lo && d2 <= hi * hi;
+  });
 }
 
 void Canvas::Wedge(double x, double y, double yaw, double angle_rad, double radius_m, Rgb color,
@@ -140,9 +147,12 @@ void Canvas::Wedge(double x, double y, double yaw, double angle_rad, double radi
   const double ux = std::cos(yaw), uy = -std::sin(yaw), min_cos = std::cos(angle_rad / 2);
   const bool full = angle_rad >= 2 * M_PI;
   Shade(cx - r, cy - r, cx + r, cy + r, color, alpha, [&](double px, double py) {
-    const double dx = px - cx, dy = py - cy, d = std::hypot(dx, dy);
-    if (d > r) return false;
-    return full || d == 0 || (dx * ux + dy * uy) >= min_cos * d;
+    const double dx = px - cx, dy = py - cy, d2 = dx * dx + dy * dy;
+    if (d2 > r * r) return false;
+    if (full || d2 == 0) return true;
+    const double along = dx * ux + dy * uy;  // along >= min_cos * d, compared as squares
+    return min_cos >= 0 ? along >= 0 && along * along >= min_cos * min_cos * d2
+                        : along >= 0 || along * along <= min_cos * min_cos * d2;
   });
 }
 
@@ -196,6 +206,25 @@ void Canvas::Marker(double x, double y, MarkerShape shape, double size_px, Rgb c
       Shade(cx - h, cy - h, cx + h, cy + h, color, 1.0,
             [&](double px, double py) { return std::abs(px - cx) + std::abs(py - cy) <= h; });
       break;
+  }
+}
+
+void Canvas::Text(int px, int py, const std::string& text, Rgb color, int scale, const Rgb* box) {
+  const int advance = (kGlyphWidth + 1) * scale;
+  if (box) {
+    for (int y = py - scale; y < py + (kGlyphHeight + 1) * scale; ++y)
+      for (int x = px - scale; x < px + int(text.size()) * advance; ++x) Blend(x, y, *box, 1.0);
+  }
+  for (size_t i = 0; i < text.size(); ++i) {
+    for (int r = 0; r < kGlyphHeight; ++r) {
+      const uint8_t bits = GlyphRow(text[i], r);
+      for (int c = 0; c < kGlyphWidth; ++c) {
+        if (!(bits & (0x10 >> c))) continue;
+        for (int dy = 0; dy < scale; ++dy)
+          for (int dx = 0; dx < scale; ++dx)
+            Blend(px + int(i) * advance + c * scale + dx, py + r * scale + dy, color, 1.0);
+      }
+    }
   }
 }
 

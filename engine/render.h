@@ -12,6 +12,7 @@
 //   canvas.Save("episode.png");
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "core/image.h"
@@ -32,7 +33,8 @@ inline constexpr Rgb kPath{40, 100, 220};
 inline constexpr Rgb kWaypoint{10, 50, 150};
 inline constexpr Rgb kStart{20, 160, 60};
 inline constexpr Rgb kGoal{215, 30, 40};
-inline constexpr Rgb kPedestrian{230, 140, 20};
+// Pedestrians in magenta: nothing else in a picture (the inflation band is pale orange) is near it.
+inline constexpr Rgb kPedestrian{205, 20, 150};
 // The planner picture (`maps render --planner`).
 inline constexpr Rgb kRobot{30, 90, 220};
 inline constexpr Rgb kRobotHeading{10, 30, 110};
@@ -44,6 +46,10 @@ inline constexpr Rgb kNewPath{0, 150, 70};
 inline constexpr Rgb kCostLow{235, 205, 250};  // heat ramp of soft costs, low to high
 inline constexpr Rgb kCostHigh{125, 35, 185};
 inline constexpr Rgb kLethal{55, 0, 75};  // cells a planner may not enter
+// Animated episodes (engine/episode_render.h).
+inline constexpr Rgb kRayHit{0, 170, 200};
+inline constexpr Rgb kCollision{230, 0, 0};
+inline constexpr Rgb kText{20, 20, 30};
 }  // namespace colors
 
 // The colour a fraction t in [0, 1] of the way from a to b.
@@ -93,6 +99,10 @@ class Canvas {
   // An arrow from (x, y) along `yaw` (from +x toward +y), `length_m` long.
   void Arrow(double x, double y, double yaw, double length_m, Rgb color, double width_px = 2.0);
   void Marker(double x, double y, MarkerShape shape, double size_px, Rgb color);
+  // Text in the 5 x 7 font of engine/font.h at pixel (px, py) (its top-left corner), each font
+  // pixel `scale` pixels wide, on a box of `box` colour when given.
+  void Text(int px, int py, const std::string& text, Rgb color, int scale = 2,
+            const Rgb* box = nullptr);
 
   void Save(const std::filesystem::path& path) const;
 

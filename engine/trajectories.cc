@@ -6,11 +6,13 @@ void RecordState(const BatchEnv& env, int e, EpisodeTrajectory& t) {
   const RobotState& r = env.robot(e);
   t.robot.insert(t.robot.end(), {float(r.x), float(r.y), float(r.yaw), float(r.v), float(r.omega)});
   const CrowdState& c = env.crowd();
+  const uint64_t visible = env.visible_mask(e);
   for (int i = 1; i <= t.num_peds; ++i) {
     const int k = c.Slot(e, i);
     t.peds_xy.push_back(c.px[k]);
     t.peds_xy.push_back(c.py[k]);
     t.peds_active.push_back(c.active[k]);
+    t.peds_visible.push_back(uint8_t((visible >> (i - 1)) & 1));
   }
 }
 
@@ -87,6 +89,7 @@ void TrajectoryWriter::Write(const EpisodeTrajectory& t) {
   g.Write<float>("robot", t.robot, {rows, 5});
   g.Write<float>("peds_xy", t.peds_xy, {rows, peds, 2});
   g.Write<uint8_t>("peds_active", t.peds_active, {rows, peds});
+  g.Write<uint8_t>("peds_visible", t.peds_visible, {rows, peds});
   g.Write<float>("waypoints", t.waypoints, {t.waypoints.size() / 3, 3});
   for (const auto& [key, v] : t.attrs.items()) {
     if (v.is_boolean())

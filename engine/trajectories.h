@@ -21,11 +21,12 @@ namespace socnav {
 struct EpisodeTrajectory {
   int ordinal = 0;
   int num_peds = 0;
-  std::vector<float> robot;          // [T+1, 5] x, y, yaw, v, omega; row 0 is the start
-  std::vector<float> peds_xy;        // [T+1, P, 2]
-  std::vector<uint8_t> peds_active;  // [T+1, P]
-  std::vector<float> waypoints;      // [R, 3] step, x, y: each set in force from that step on
-  std::vector<Waypoint> last_set;    // the last recorded set (for change detection)
+  std::vector<float> robot;           // [T+1, 5] x, y, yaw, v, omega; row 0 is the start
+  std::vector<float> peds_xy;         // [T+1, P, 2]
+  std::vector<uint8_t> peds_active;   // [T+1, P]
+  std::vector<uint8_t> peds_visible;  // [T+1, P] 1: the robot's sensor saw it
+  std::vector<float> waypoints;       // [R, 3] step, x, y: each set in force from that step on
+  std::vector<Waypoint> last_set;     // the last recorded set (for change detection)
   double goal_x = 0, goal_y = 0;
   nlohmann::json attrs;  // record fields and episode identity
   int rows() const { return int(robot.size() / 5); }

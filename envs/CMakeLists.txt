@@ -15,6 +15,7 @@ add_library(socnav_envs
   sensor.cc
   rewards.cc
   crowd.cc
+  social_metrics.cc
   batch_env.cc
   observation.cc
 )

@@ -203,6 +203,8 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   s.record.index = key.index;
   s.record.env = env;
   s.record.geodesic_m = spec.path_length_m;
+  s.social.Start(spec.start_x, spec.start_y, spec.start_yaw, spec.goal_x, spec.goal_y,
+                 config_.robot.dt_s);
   done_[env] = 0;
   if (!memory_.empty()) {
     PedMemory* mem = &memory_[size_t(env) * (capacity_ - 1)];
@@ -287,6 +289,20 @@ double BatchEnv::NearestPedestrianDistance(int env) const {
   if (k < 0) return 1e9;
   const RobotState& robot = robots_[env];
   return Dist(robot.x, robot.y, crowd_.px[k], crowd_.py[k]);
+}
+
+double BatchEnv::LeastTimeToCollision(int env) const {
+  // The robot slot carries the robot's velocity of this step (StepEnv).
+  const int r = crowd_.Slot(env, 0);
+  double ttc = kTtcHorizonS;
+  for (int i = 1; i < capacity_; ++i) {
+    const int k = crowd_.Slot(env, i);
+    if (!crowd_.active[k]) continue;
+    ttc = std::min(ttc, TimeToCollision(crowd_.px[k] - crowd_.px[r], crowd_.py[k] - crowd_.py[r],
+                                        crowd_.vx[k] - crowd_.vx[r], crowd_.vy[k] - crowd_.vy[r],
+                                        config_.episode.collision_radius_m));
+  }
+  return ttc;
 }
 
 bool BatchEnv::BrokenState(int env) const {
@@ -416,6 +432,8 @@ void BatchEnv::StepEnv(int env, int thread) {
   if (rs.action_clamped) ++rec.clamped_actions;
   rec.path_length_m += moved;
   rec.min_ped_dist_m = std::min(rec.min_ped_dist_m, min_ped);
+  s.social.Step(robot.x, robot.y, robot.yaw, min_ped, min_ped < ep.psv_radius_m,
+                LeastTimeToCollision(env));
 
   // Termination: success and collision end the episode; the time limit truncates it.
   const bool timeout = !success && !collision && rec.steps >= ep.max_steps;
@@ -434,6 +452,8 @@ void BatchEnv::StepEnv(int env, int thread) {
 
 void BatchEnv::EndEpisode(int env) {
   ended_now_[env] = 1;
+  Slot& s = slots_[env];
+  s.record.social = s.social.Finish(s.record.success, s.record.geodesic_m);
   final_records_[env] = slots_[env].record;
   final_nearest_visible_[env] = slots_[env].nearest_visible_m;
   // Keep the last observation for bootstrapping, then start the next episode.

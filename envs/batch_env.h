@@ -30,6 +30,7 @@
 #include "envs/rewards.h"
 #include "envs/robot.h"
 #include "envs/sensor.h"
+#include "envs/social_metrics.h"
 
 namespace socnav {
 
@@ -97,6 +98,7 @@ struct EpisodeRecord {
   double path_length_m = 0;     // distance the robot travelled
   double geodesic_m = 0;        // the sampled start-goal path length
   double min_ped_dist_m = 1e9;  // closest robot-pedestrian centre distance
+  SocialMetrics social;         // the guidelines' metrics (envs/social_metrics.h), at the end
   bool cooperative = true;
   int num_peds = 0;
   std::string scene;
@@ -212,6 +214,7 @@ class BatchEnv {
     uint64_t visible_mask = 0;
     float nearest_visible_m = 1e9f;
     EpisodeRecord record;
+    SocialTally social;
   };
   void Init(const std::vector<std::string>& maps);
   void StepEnv(int env, int thread);
@@ -221,6 +224,8 @@ class BatchEnv {
   // and writes the memory slots of its vector observation.
   void Remember(int env, const RobotPose& pose, uint64_t visible);
   bool BrokenState(int env) const;
+  // The least time to collision between env's robot and its pedestrians, at their velocities.
+  double LeastTimeToCollision(int env) const;
 
   WorldConfig config_;
   int num_envs_ = 0, capacity_ = 0, threads_ = 1, vector_size_ = kVectorObsSize;

@@ -10,7 +10,7 @@ packages=(
   build-essential cmake pkg-config git clang-format
   libeigen3-dev libomp-dev
   libtorch-dev libopenblas0-pthread
-  libhdf5-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libpng-dev
+  libhdf5-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libpng-dev libgif-dev ffmpeg chromium
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-optuna python3-sklearn python3-matplotlib python3-pytest postgresql python3-psycopg2
   pybind11-dev python3-dev python3-numpy python3-torch

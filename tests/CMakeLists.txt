@@ -32,7 +32,8 @@ endfunction()
 
 socnav_module_tests(core socnav_core OpenMP::OpenMP_CXX)
 socnav_module_tests(envs socnav_envs)
-socnav_module_tests(engine socnav_engine)
+find_package(GIF REQUIRED)  # the animation tests read GIFs back
+socnav_module_tests(engine socnav_engine GIF::GIF)
 socnav_module_tests(cli socnav_engine)
 socnav_module_tests(learner socnav_learner)
 # Data-parallel training (issue 18): the command-line tests start `socnav` ranks.

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "core/files.h"
@@ -134,6 +135,65 @@ TEST(EvalCli, TrajectoriesAndRenderEpisode) {
                               " --episode 99 --out " + (dir / "frames").string());
   EXPECT_EQ(bad.status, 2) << bad.output;
   EXPECT_NE(bad.output.find("no such episode"), std::string::npos) << bad.output;
+}
+
+// One file per animation, GIF or MP4, and every failed episode of a run into a folder.
+TEST(EvalCli, RenderEpisodeAnimations) {
+  const fs::path dir = testing::TempDir("eval_cli_anim");
+  const auto r = RunCommand(Small(dir / "t", 1) + " --local straight --trajectories --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  // The guidelines' metrics pooled: SPL counts successes only and is at most 1 on each.
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "t" / "summary.json"));
+  const auto& social = summary.at("pooled").at("social");
+  const double sr = summary["pooled"]["sr"].get<double>() / 100.0;
+  EXPECT_LE(social.at("spl").get<double>(), sr + 1e-9);
+  if (sr > 0) EXPECT_GT(social["spl"].get<double>(), 0.0);
+  EXPECT_GE(social.at("min_ttc_s").get<double>(), 0.0);
+  EXPECT_LE(social["min_ttc_s"].get<double>(), 10.0);
+  EXPECT_GT(social.at("mean_speed_mps").get<double>(), 0.0);
+  const std::string h5 = (dir / "t" / "trajectories.h5").string();
+  for (const char* ext : {"gif", "mp4"}) {
+    const fs::path out = dir / (std::string("ep.") + ext);
+    const auto v =
+        RunCommand(kBin + " render-episode " + h5 + " --episode 2 --out " + out.string());
+    ASSERT_EQ(v.status, 0) << v.output;
+    const std::string bytes = ReadFile(out);
+    if (std::string(ext) == "gif")
+      EXPECT_EQ(bytes.substr(0, 6), "GIF89a");
+    else
+      EXPECT_EQ(bytes.substr(4, 4), "ftyp");  // an MP4 box header
+    EXPECT_FALSE(fs::exists(out.string() + ".tmp")) << ext;
+  }
+  // The failed episodes of the run: as many files as episodes.csv has failures.
+  const std::string csv = ReadFile(dir / "t" / "episodes.csv");
+  int failed = 0;
+  std::istringstream lines(csv);
+  std::string line;
+  std::getline(lines, line);
+  const std::string header = line;
+  size_t success_col = 0;
+  for (size_t i = 0, c = 0; i < header.size(); ++i) {
+    if (header.compare(i, 8, "success,") == 0 && (i == 0 || header[i - 1] == ',')) success_col = c;
+    if (header[i] == ',') ++c;
+  }
+  while (std::getline(lines, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    failed += cells.at(success_col) == "0";
+  }
+  const auto all = RunCommand(kBin + " render-episode " + h5 +
+                              " --episodes failed --every 5 --out " + (dir / "failed").string());
+  ASSERT_EQ(all.status, 0) << all.output;
+  int files = 0;
+  if (fs::exists(dir / "failed"))
+    for (const auto& e : fs::directory_iterator(dir / "failed"))
+      files += e.path().extension() == ".gif";
+  EXPECT_EQ(files, failed) << all.output;
+  const auto ext = RunCommand(kBin + " render-episode " + h5 + " --episode 2 --out " +
+                              (dir / "ep.avi").string());
+  EXPECT_EQ(ext.status, 2) << ext.output;
+  EXPECT_NE(ext.output.find(".gif or .mp4"), std::string::npos) << ext.output;
 }
 
 }  // namespace

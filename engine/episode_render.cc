@@ -1,0 +1,209 @@
+#include "engine/episode_render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "core/error.h"
+#include "envs/grid_ops.h"
+#include "envs/map_loaders.h"
+#include "envs/sensor.h"
+
+namespace socnav {
+namespace {
+
+constexpr Rgb kBanner{255, 255, 255};
+// At most this many ray lines are drawn (every ray's stop gets a dot): a line per ray would
+// hide the pedestrians and cost most of a frame's drawing time.
+constexpr int kMaxRayLines = 16;
+
+std::string Outcome(const h5::Group& g) {
+  return g.IntAttr("success") ? "success" : g.IntAttr("collision") ? "collision" : "timeout";
+}
+
+double AttrOr(const h5::File& f, const char* name, double fallback) {
+  return f.HasAttr(name) ? f.DoubleAttr(name) : fallback;
+}
+
+// Where a ray from (x, y) along `angle` first meets a pedestrian disc, or `limit` when it does
+// not before then.
+double PedestrianHit(const EpisodeView& v, int t, double x, double y, double angle, double limit) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  for (int i = 0; i < v.num_peds; ++i) {
+    const size_t k = size_t(t) * v.num_peds + i;
+    if (!v.peds_active[k]) continue;
+    const double dx = v.peds_xy[2 * k] - x, dy = v.peds_xy[2 * k + 1] - y;
+    const double along = dx * c + dy * s, across = -dx * s + dy * c;
+    const double r = v.ped_radius_m;
+    if (along <= 0 || std::abs(across) > r) continue;
+    limit = std::min(limit, std::max(0.0, along - std::sqrt(r * r - across * across)));
+  }
+  return limit;
+}
+
+}  // namespace
+
+CellWindow KnownWindow(const OccupancyGrid& grid, int margin_cells) {
+  int x0 = grid.width(), y0 = grid.height(), x1 = -1, y1 = -1;
+  for (int cy = 0; cy < grid.height(); ++cy)
+    for (int cx = 0; cx < grid.width(); ++cx)
+      if (grid.at(cx, cy) == Cell::kFree) {
+        x0 = std::min(x0, cx), x1 = std::max(x1, cx);
+        y0 = std::min(y0, cy), y1 = std::max(y1, cy);
+      }
+  if (x1 < 0) return {0, 0, grid.width(), grid.height()};
+  x0 = std::max(0, x0 - margin_cells), y0 = std::max(0, y0 - margin_cells);
+  x1 = std::min(grid.width() - 1, x1 + margin_cells);
+  y1 = std::min(grid.height() - 1, y1 + margin_cells);
+  return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+}
+
+std::vector<std::pair<int, std::string>> ListEpisodes(const h5::File& file) {
+  std::vector<std::pair<int, std::string>> out;
+  if (!file.Has("episodes")) return out;
+  const h5::Group eps = file.OpenGroup("episodes");
+  for (const std::string& name : eps.Children()) {
+    const h5::Group g = eps.OpenGroup(name);
+    if (!g.HasAttr("complete")) continue;
+    out.emplace_back(std::stoi(name), Outcome(g));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+EpisodeView LoadEpisodeView(const h5::File& file, int episode, const std::string& maps_dir) {
+  if (!file.HasAttr("format") || file.StringAttr("format").rfind("socnav-trajectories/", 0) != 0)
+    throw InputError(file.file_path(), "not a socnav trajectories file (no 'format' attribute)");
+  const std::string name = std::to_string(episode);
+  if (!file.Has("episodes") || !file.OpenGroup("episodes").Has(name))
+    throw UsageError("--episode " + name + ": no such episode in " + file.file_path());
+  const h5::Group g = file.OpenGroup("episodes").OpenGroup(name);
+  EpisodeView v;
+  v.episode = episode;
+  std::vector<size_t> rdims, pdims;
+  v.robot = g.Read<float>("robot", &rdims);
+  v.peds_xy = g.Read<float>("peds_xy", &pdims);
+  v.peds_active = g.Read<uint8_t>("peds_active");
+  v.peds_visible = g.Has("peds_visible") ? g.Read<uint8_t>("peds_visible")
+                                         : std::vector<uint8_t>(v.peds_active.size(), 1);
+  v.waypoints = g.Read<float>("waypoints");
+  v.rows = int(rdims[0]);
+  v.num_peds = int(pdims[1]);
+  if (v.rows < 1) throw InputError(file.file_path(), "episode " + name + " has no steps");
+  v.scene = g.StringAttr("scene");
+  v.mode = g.StringAttr("mode");
+  v.outcome = Outcome(g);
+  const std::string global = file.StringAttr("global");
+  v.planner = file.StringAttr("local") + (global == "none" ? "" : "+" + global);
+  v.goal_x = g.DoubleAttr("goal_x");
+  v.goal_y = g.DoubleAttr("goal_y");
+  v.goal_radius_m = file.DoubleAttr("goal_radius_m");
+  v.ped_radius_m = file.DoubleAttr("ped_radius_m");
+  // A collision is a centre distance under collision_radius_m: robot and pedestrian bodies are
+  // drawn as discs of half of it, which touch exactly then.
+  v.body_radius_m = file.DoubleAttr("collision_radius_m") / 2;
+  v.dt_s = AttrOr(file, "dt_s", 0.1);
+  v.inflation_radius_m = file.DoubleAttr("inflation_radius_m");
+  v.fov_deg = AttrOr(file, "sensor_fov_deg", 90);
+  v.range_m = AttrOr(file, "sensor_range_m", 5);
+  v.num_rays = file.HasAttr("sensor_num_rays") ? int(file.IntAttr("sensor_num_rays")) : 80;
+  const std::string dir = maps_dir.empty() ? file.StringAttr("maps_dir") : maps_dir;
+  v.grid = LoadMap(v.scene, ResolveMapsDir(dir));
+  return v;
+}
+
+EpisodePainter::EpisodePainter(const EpisodeView& view, int px_per_cell)
+    : v_(view),
+      inflated_(InflatedFreeMask(view.grid, view.inflation_radius_m)),
+      base_(view.grid, KnownWindow(view.grid, 10), px_per_cell == 0 ? 4 : px_per_cell) {
+  base_.DrawMap(v_.grid, &inflated_);
+  base_.Marker(v_.robot[0], v_.robot[1], MarkerShape::kSquare, 8, colors::kStart);
+  base_.Marker(v_.goal_x, v_.goal_y, MarkerShape::kDiamond, 10, colors::kGoal);
+  base_.Ring(v_.goal_x, v_.goal_y, v_.goal_radius_m, colors::kGoal, 1.5);
+}
+
+Image EpisodePainter::Frame(int t) const {
+  t = std::clamp(t, 0, v_.rows - 1);
+  Canvas c = base_;
+  const float* r = &v_.robot[size_t(t) * 5];
+  const double rx = r[0], ry = r[1], yaw = r[2];
+
+  // Field of view and where each ray stopped.
+  const double fov = v_.fov_deg * M_PI / 180.0;
+  c.Wedge(rx, ry, yaw, fov, v_.range_m, colors::kFieldOfView, 0.18);
+  const int rays = std::max(1, v_.num_rays);
+  const int line_every = std::max(1, rays / kMaxRayLines);
+  for (int k = 0; k < rays; ++k) {
+    const double a = yaw + (rays == 1 ? 0.0 : -fov / 2 + fov * k / (rays - 1));
+    const double wall = CastRay(v_.grid, rx, ry, a, v_.range_m);
+    const double stop = PedestrianHit(v_, t, rx, ry, a, wall < 0 ? v_.range_m : wall);
+    if (wall < 0 && stop >= v_.range_m) continue;  // this ray hit nothing
+    const double hx = rx + stop * std::cos(a), hy = ry + stop * std::sin(a);
+    if (k % line_every == 0) c.Line(rx, ry, hx, hy, colors::kRayHit, 1.0);
+    c.Disc(hx, hy, 0.04, colors::kRayHit);
+  }
+
+  // The waypoint set in force: the latest recorded at or before t, from the one nearest the
+  // robot on (sets are recorded when replanned, not when a waypoint is reached).
+  float set_step = -1;
+  const size_t num_wps = v_.waypoints.size() / 3;
+  for (size_t k = 0; k < num_wps; ++k)
+    if (v_.waypoints[k * 3] <= float(t)) set_step = std::max(set_step, v_.waypoints[k * 3]);
+  std::vector<WorldPoint> set;
+  for (size_t k = 0; k < num_wps; ++k)
+    if (v_.waypoints[k * 3] == set_step) set.push_back({v_.waypoints[k * 3 + 1], v_.waypoints[k * 3 + 2]});
+  if (!set.empty()) {
+    size_t nearest = 0;
+    for (size_t k = 1; k < set.size(); ++k)
+      if (std::hypot(set[k].x - rx, set[k].y - ry) <
+          std::hypot(set[nearest].x - rx, set[nearest].y - ry))
+        nearest = k;
+    set.erase(set.begin(), set.begin() + long(nearest));
+    std::vector<WorldPoint> line = {{rx, ry}};
+    line.insert(line.end(), set.begin(), set.end());
+    c.Polyline(line, colors::kWaypoint, 1.0);
+    for (const auto& w : set) c.Marker(w.x, w.y, MarkerShape::kCross, 5, colors::kWaypoint);
+  }
+
+  std::vector<WorldPoint> path;
+  for (int k = 0; k <= t; ++k) path.push_back({v_.robot[size_t(k) * 5], v_.robot[size_t(k) * 5 + 1]});
+  c.Polyline(path, colors::kPath, 2.0);
+
+  // Pedestrians: seen ones filled, the others hollow; headings from the last step's motion.
+  for (int i = 0; i < v_.num_peds; ++i) {
+    const size_t k = size_t(t) * v_.num_peds + i;
+    if (!v_.peds_active[k]) continue;
+    const double x = v_.peds_xy[2 * k], y = v_.peds_xy[2 * k + 1];
+    const bool seen = v_.peds_visible[k] != 0;
+    const Rgb color = seen ? colors::kPedestrian : colors::kHiddenPedestrian;
+    // The disc the sensor sees (ORCA's radius), light; the body, solid when seen.
+    c.Disc(x, y, v_.ped_radius_m, color, seen ? 0.3 : 0.15);
+    if (seen) c.Disc(x, y, v_.body_radius_m, color);
+    c.Ring(x, y, v_.body_radius_m, color, 2.0);
+    if (t > 0) {
+      const size_t kp = size_t(t - 1) * v_.num_peds + i;
+      const double dx = x - v_.peds_xy[2 * kp], dy = y - v_.peds_xy[2 * kp + 1];
+      if (std::hypot(dx, dy) > 1e-4) c.Arrow(x, y, std::atan2(dy, dx), 0.5, color, 1.5);
+    }
+  }
+  c.Disc(rx, ry, v_.body_radius_m, colors::kRobot);
+  c.Arrow(rx, ry, yaw, 0.6, colors::kRobotHeading, 2.0);
+
+  // Labels: the episode, then the counter; the outcome on the last frame.
+  char line[96];
+  std::snprintf(line, sizeof line, "%s  %d PEDS %s  EP %d", v_.scene.c_str(), v_.num_peds,
+                v_.mode.c_str(), v_.episode);
+  c.Text(6, 6, line, colors::kText, 2, &kBanner);
+  std::snprintf(line, sizeof line, "STEP %d  T %.1f S", t, t * v_.dt_s);
+  c.Text(6, 26, line, colors::kText, 2, &kBanner);
+  if (t == v_.rows - 1) {
+    const Rgb color = v_.outcome == "success" ? colors::kStart : colors::kCollision;
+    if (v_.outcome == "collision") c.Ring(rx, ry, v_.body_radius_m + 0.4, colors::kCollision, 3.0);
+    std::string label = v_.outcome;
+    for (char& ch : label) ch = char(std::toupper(static_cast<unsigned char>(ch)));
+    c.Text(6, 46, label, color, 3, &kBanner);
+  }
+  return c.image();
+}
+
+}  // namespace socnav

@@ -1,0 +1,60 @@
+#pragma once
+// Frames of an evaluated episode from trajectories.h5 (engine/trajectories.h), for
+// `socnav render-episode` and the evaluation report:
+//   - the map, cropped to its free part and a margin (the unknown or occupied cells all round
+//     are left out);
+//   - the robot with its field of view, and a dot where each sensor ray stopped on a wall or a
+//     pedestrian (lines for a subset of them);
+//   - pedestrians the sensor sees (filled magenta) and those it does not (hollow grey), with
+//     headings;
+//   - the waypoints in force, the path so far, start and goal, and a step / time counter;
+//   - on the last frame, the outcome, with a red ring where a collision happened.
+// Files written before `peds_visible` was recorded draw every pedestrian as seen.
+#include <string>
+#include <vector>
+
+#include "engine/hdf5.h"
+#include "engine/render.h"
+#include "envs/grid.h"
+
+namespace socnav {
+
+struct EpisodeView {
+  int episode = 0;
+  std::string scene, mode, outcome, planner;  // outcome: success | collision | timeout
+  int num_peds = 0, rows = 0;                  // rows: steps + 1 (row 0 is the start)
+  std::vector<float> robot;                    // [rows, 5] x, y, yaw, v, omega
+  std::vector<float> peds_xy;                  // [rows, P, 2]
+  std::vector<uint8_t> peds_active, peds_visible;  // [rows, P]
+  std::vector<float> waypoints;                    // [R, 3] step, x, y
+  double goal_x = 0, goal_y = 0, goal_radius_m = 0.3;
+  double ped_radius_m = 0.5, body_radius_m = 0.15, dt_s = 0.1, inflation_radius_m = 0.25;
+  double fov_deg = 90, range_m = 5;
+  int num_rays = 80;
+  OccupancyGrid grid;
+};
+
+// Reads episode `episode` of an open trajectories file, reloading its map by scene name (from
+// `maps_dir`, or the folder the run used when empty). UsageError for an episode not in it,
+// InputError for a file that is not a trajectories file.
+EpisodeView LoadEpisodeView(const h5::File& file, int episode, const std::string& maps_dir = "");
+// The episodes of the file, in order, with their outcomes.
+std::vector<std::pair<int, std::string>> ListEpisodes(const h5::File& file);
+
+class EpisodePainter {
+ public:
+  // px_per_cell 0: 4, fewer for big maps.
+  explicit EpisodePainter(const EpisodeView& view, int px_per_cell = 0);
+  // The picture of row t (0 .. rows - 1).
+  Image Frame(int t) const;
+
+ private:
+  const EpisodeView& v_;
+  std::vector<uint8_t> inflated_;
+  Canvas base_;
+};
+
+// The bounding box of the grid's free cells, with a margin: the part of a map worth drawing.
+CellWindow KnownWindow(const OccupancyGrid& grid, int margin_cells);
+
+}  // namespace socnav

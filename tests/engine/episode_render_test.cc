@@ -1,0 +1,82 @@
+// Episode frames (engine/episode_render.h) on a hand-made episode: who is drawn how, and where.
+#include "engine/episode_render.h"
+
+#include <gtest/gtest.h>
+
+namespace socnav {
+namespace {
+
+// A 6 m square room (0.1 m cells) walled all round, with unknown cells outside it.
+OccupancyGrid Room() {
+  OccupancyGrid g(80, 80, 0.1, MapOrigin{-1, -1, 0}, Cell::kUnknown);
+  for (int y = 10; y < 70; ++y)
+    for (int x = 10; x < 70; ++x)
+      g.set(x, y, (x == 10 || y == 10 || x == 69 || y == 69) ? Cell::kOccupied : Cell::kFree);
+  return g;
+}
+
+EpisodeView OneStep() {
+  EpisodeView v;
+  v.scene = "room";
+  v.mode = "coop";
+  v.outcome = "collision";
+  v.grid = Room();
+  v.rows = 1;
+  v.num_peds = 2;
+  v.robot = {1.0f, 1.0f, 0.0f, 0.0f, 0.0f};  // facing +x
+  v.peds_xy = {2.5f, 1.0f, 1.0f, 3.0f};         // one ahead (seen), one to the left (not)
+  v.peds_active = {1, 1};
+  v.peds_visible = {1, 0};
+  v.goal_x = 4, v.goal_y = 1;
+  v.inflation_radius_m = 0.1;
+  return v;
+}
+
+Rgb PixelAt(const Image& im, int px, int py) {
+  return {im.at(py, px, 0), im.at(py, px, 1), im.at(py, px, 2)};
+}
+bool Same(Rgb a, Rgb b) { return a.r == b.r && a.g == b.g && a.b == b.b; }
+
+TEST(KnownWindow, CropsToTheFreeCellsAndAMargin) {
+  const CellWindow w = KnownWindow(Room(), 5);
+  EXPECT_EQ(w.x0, 6);  // free cells 11..68, minus 5
+  EXPECT_EQ(w.y0, 6);
+  EXPECT_EQ(w.width, 58 + 10);
+  EXPECT_EQ(w.height, 58 + 10);
+}
+
+TEST(EpisodePainter, SeenAndUnseenPedestriansAndTheRobotStandOut) {
+  const EpisodeView v = OneStep();
+  const EpisodePainter painter(v, 4);
+  const Image im = painter.Frame(0);
+  // The window: the free cells 11..68 and 10 cells all round, 4 px a cell.
+  EXPECT_EQ(im.width, (58 + 20) * 4);
+  // World (x, y) -> pixel: window origin at cell 1 (x = -0.9 m), y flipped.
+  auto px = [&](double x) { return int((x + 0.9) / 0.1 * 4); };
+  auto py = [&](double y) { return int((78 - (y + 0.9) / 0.1) * 4); };
+  EXPECT_TRUE(Same(PixelAt(im, px(2.5), py(1.0)), colors::kPedestrian));
+  const Rgb hidden = PixelAt(im, px(1.0), py(3.0));
+  EXPECT_FALSE(Same(hidden, colors::kPedestrian));
+  EXPECT_GT(hidden.g, 200);  // a faint grey, no body fill
+  EXPECT_TRUE(Same(PixelAt(im, px(0.92), py(1.0)), colors::kRobot));
+  // A ray from the robot stops on the seen pedestrian's disc (0.5 m): a hit dot at x = 2.0.
+  EXPECT_TRUE(Same(PixelAt(im, px(2.0) - 1, py(1.0)), colors::kRayHit));
+  // Behind the robot, outside the field of view, the floor stays the free colour.
+  EXPECT_TRUE(Same(PixelAt(im, px(0.3), py(1.0)), colors::kFree));
+}
+
+TEST(EpisodePainter, LastFrameMarksTheCollision) {
+  const EpisodeView v = OneStep();
+  const Image im = EpisodePainter(v, 4).Frame(0);
+  // The red ring 0.4 m out from the robot's body.
+  auto px = [&](double x) { return int((x + 0.9) / 0.1 * 4); };
+  auto py = [&](double y) { return int((78 - (y + 0.9) / 0.1) * 4); };
+  EXPECT_TRUE(Same(PixelAt(im, px(1.0), py(1.0 - 0.55)), colors::kCollision));
+  EpisodeView ok = v;
+  ok.outcome = "success";
+  const Image im2 = EpisodePainter(ok, 4).Frame(0);
+  EXPECT_FALSE(Same(PixelAt(im2, px(1.0), py(1.0 - 0.55)), colors::kCollision));
+}
+
+}  // namespace
+}  // namespace socnav
