@@ -5,6 +5,7 @@ add_library(socnav_engine
   render.cc
   font.cc
   episode_render.cc
+  report.cc
   animation.cc
   policies.cc
   takeover.cc

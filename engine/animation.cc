@@ -178,11 +178,12 @@ class Mp4Animation final : public Animation {
     pad_w_ = width % 2, pad_h_ = height % 2;
     line_.resize(size_t(width + pad_w_) * 3);
     const std::string cmd = "ffmpeg -y -loglevel error -f rawvideo -pix_fmt rgb24 -s " +
-                            std::to_string(width + pad_w_) + "x" +
-                            std::to_string(height + pad_h_) + " -r " + std::to_string(fps_) +
+                            std::to_string(width + pad_w_) + "x" + std::to_string(height + pad_h_) +
+                            " -r " + std::to_string(fps_) +
                             " -i - -pix_fmt yuv420p -c:v libx264 -crf 23 '" + tmp_ + "'";
     pipe_ = popen(cmd.c_str(), "w");
-    if (!pipe_) throw InputError(path_.string(), "cannot start ffmpeg (scripts/setup.sh installs it)");
+    if (!pipe_)
+      throw InputError(path_.string(), "cannot start ffmpeg (scripts/setup.sh installs it)");
   }
 
   fs::path path_;

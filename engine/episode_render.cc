@@ -151,7 +151,8 @@ Image EpisodePainter::Frame(int t) const {
     if (v_.waypoints[k * 3] <= float(t)) set_step = std::max(set_step, v_.waypoints[k * 3]);
   std::vector<WorldPoint> set;
   for (size_t k = 0; k < num_wps; ++k)
-    if (v_.waypoints[k * 3] == set_step) set.push_back({v_.waypoints[k * 3 + 1], v_.waypoints[k * 3 + 2]});
+    if (v_.waypoints[k * 3] == set_step)
+      set.push_back({v_.waypoints[k * 3 + 1], v_.waypoints[k * 3 + 2]});
   if (!set.empty()) {
     size_t nearest = 0;
     for (size_t k = 1; k < set.size(); ++k)
@@ -166,7 +167,8 @@ Image EpisodePainter::Frame(int t) const {
   }
 
   std::vector<WorldPoint> path;
-  for (int k = 0; k <= t; ++k) path.push_back({v_.robot[size_t(k) * 5], v_.robot[size_t(k) * 5 + 1]});
+  for (int k = 0; k <= t; ++k)
+    path.push_back({v_.robot[size_t(k) * 5], v_.robot[size_t(k) * 5 + 1]});
   c.Polyline(path, colors::kPath, 2.0);
 
   // Pedestrians: seen ones filled, the others hollow; headings from the last step's motion.
@@ -189,19 +191,21 @@ Image EpisodePainter::Frame(int t) const {
   c.Disc(rx, ry, v_.body_radius_m, colors::kRobot);
   c.Arrow(rx, ry, yaw, 0.6, colors::kRobotHeading, 2.0);
 
-  // Labels: the episode, then the counter; the outcome on the last frame.
+  // Labels: the episode, then the counter; the outcome on the last frame. Font pixels grow
+  // with the map's, so small renders keep most of the map visible.
+  const int font = c.px_per_cell() >= 4 ? 2 : 1, line_h = 10 * font;
   char line[96];
   std::snprintf(line, sizeof line, "%s  %d PEDS %s  EP %d", v_.scene.c_str(), v_.num_peds,
                 v_.mode.c_str(), v_.episode);
-  c.Text(6, 6, line, colors::kText, 2, &kBanner);
+  c.Text(3 * font, 3 * font, line, colors::kText, font, &kBanner);
   std::snprintf(line, sizeof line, "STEP %d  T %.1f S", t, t * v_.dt_s);
-  c.Text(6, 26, line, colors::kText, 2, &kBanner);
+  c.Text(3 * font, 3 * font + line_h, line, colors::kText, font, &kBanner);
   if (t == v_.rows - 1) {
     const Rgb color = v_.outcome == "success" ? colors::kStart : colors::kCollision;
     if (v_.outcome == "collision") c.Ring(rx, ry, v_.body_radius_m + 0.4, colors::kCollision, 3.0);
     std::string label = v_.outcome;
     for (char& ch : label) ch = char(std::toupper(static_cast<unsigned char>(ch)));
-    c.Text(6, 46, label, color, 3, &kBanner);
+    c.Text(3 * font, 3 * font + 2 * line_h, label, color, font + 1, &kBanner);
   }
   return c.image();
 }

@@ -21,10 +21,10 @@ namespace socnav {
 
 struct EpisodeView {
   int episode = 0;
-  std::string scene, mode, outcome, planner;  // outcome: success | collision | timeout
-  int num_peds = 0, rows = 0;                  // rows: steps + 1 (row 0 is the start)
-  std::vector<float> robot;                    // [rows, 5] x, y, yaw, v, omega
-  std::vector<float> peds_xy;                  // [rows, P, 2]
+  std::string scene, mode, outcome, planner;       // outcome: success | collision | timeout
+  int num_peds = 0, rows = 0;                      // rows: steps + 1 (row 0 is the start)
+  std::vector<float> robot;                        // [rows, 5] x, y, yaw, v, omega
+  std::vector<float> peds_xy;                      // [rows, P, 2]
   std::vector<uint8_t> peds_active, peds_visible;  // [rows, P]
   std::vector<float> waypoints;                    // [R, 3] step, x, y
   double goal_x = 0, goal_y = 0, goal_radius_m = 0.3;

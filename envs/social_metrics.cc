@@ -18,8 +18,7 @@ double TimeToCollision(double px, double py, double vx, double vy, double radius
   return std::min(kTtcHorizonS, (-b - std::sqrt(disc)) / a);
 }
 
-void SocialTally::Start(double x, double y, double yaw, double goal_x, double goal_y,
-                        double dt_s) {
+void SocialTally::Start(double x, double y, double yaw, double goal_x, double goal_y, double dt_s) {
   *this = SocialTally{};
   dt_ = dt_s;
   x_ = x;

@@ -11,6 +11,7 @@ set(socnav_commands
   cmd_rollout.cc
   cmd_eval.cc
   cmd_render_episode.cc
+  cmd_report.cc
   cmd_bench_env.cc
   cmd_bench_dwa.cc
   cmd_sweep.cc

@@ -68,6 +68,7 @@ void AddCrowdCommand(CLI::App& root, Runner* run);
 void AddRolloutCommand(CLI::App& root, Runner* run);
 void AddEvalCommand(CLI::App& root, Runner* run);
 void AddRenderEpisodeCommand(CLI::App& root, Runner* run);
+void AddReportCommand(CLI::App& root, Runner* run);
 void AddTrainCommand(CLI::App& root, Runner* run);
 void AddSweepCommand(CLI::App& root, Runner* run);
 void AddExportCommand(CLI::App& root, Runner* run);

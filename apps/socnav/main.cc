@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
   cli::AddRolloutCommand(app, &run);
   cli::AddEvalCommand(app, &run);
   cli::AddRenderEpisodeCommand(app, &run);
+  cli::AddReportCommand(app, &run);
   cli::AddTrainCommand(app, &run);
   cli::AddSweepCommand(app, &run);
   cli::AddExportCommand(app, &run);

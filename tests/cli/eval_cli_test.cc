@@ -158,10 +158,11 @@ TEST(EvalCli, RenderEpisodeAnimations) {
         RunCommand(kBin + " render-episode " + h5 + " --episode 2 --out " + out.string());
     ASSERT_EQ(v.status, 0) << v.output;
     const std::string bytes = ReadFile(out);
-    if (std::string(ext) == "gif")
+    if (std::string(ext) == "gif") {
       EXPECT_EQ(bytes.substr(0, 6), "GIF89a");
-    else
+    } else {
       EXPECT_EQ(bytes.substr(4, 4), "ftyp");  // an MP4 box header
+    }
     EXPECT_FALSE(fs::exists(out.string() + ".tmp")) << ext;
   }
   // The failed episodes of the run: as many files as episodes.csv has failures.

@@ -17,7 +17,8 @@ Image Solid(int w, int h, uint8_t r, uint8_t g, uint8_t b) {
   Image im;
   im.width = w, im.height = h, im.channels = 3;
   im.pixels.resize(size_t(w) * h * 3);
-  for (size_t i = 0; i < im.pixels.size(); i += 3) im.pixels[i] = r, im.pixels[i + 1] = g, im.pixels[i + 2] = b;
+  for (size_t i = 0; i < im.pixels.size(); i += 3)
+    im.pixels[i] = r, im.pixels[i + 1] = g, im.pixels[i + 2] = b;
   return im;
 }
 
@@ -31,7 +32,7 @@ TEST(Animation, GifFramesDecodeToTheirColours) {
   auto anim = OpenAnimation(path, 10);
   anim->AddFrame(a);
   anim->AddFrame(b);
-  anim->AddFrame(b);  // unchanged: a one-pixel frame
+  anim->AddFrame(b);               // unchanged: a one-pixel frame
   EXPECT_FALSE(fs::exists(path));  // nothing appears before Close
   anim->Close();
   ASSERT_TRUE(fs::exists(path));

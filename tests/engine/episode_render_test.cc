@@ -24,7 +24,7 @@ EpisodeView OneStep() {
   v.rows = 1;
   v.num_peds = 2;
   v.robot = {1.0f, 1.0f, 0.0f, 0.0f, 0.0f};  // facing +x
-  v.peds_xy = {2.5f, 1.0f, 1.0f, 3.0f};         // one ahead (seen), one to the left (not)
+  v.peds_xy = {2.5f, 1.0f, 1.0f, 3.0f};      // one ahead (seen), one to the left (not)
   v.peds_active = {1, 1};
   v.peds_visible = {1, 0};
   v.goal_x = 4, v.goal_y = 1;

@@ -13,11 +13,11 @@ TEST(TimeToCollision, HandComputedCases) {
   EXPECT_NEAR(TimeToCollision(5, 0, -1, 0, 1), 4.0, 1e-12);
   // Diagonal: p = (3, 4), v = (-0.6, -0.8) closes 1 m/s along the line, radius 2: 3 s.
   EXPECT_NEAR(TimeToCollision(3, 4, -0.6, -0.8, 2), 3.0, 1e-12);
-  EXPECT_EQ(TimeToCollision(0.5, 0, 1, 0, 1), 0.0);                // touching already
-  EXPECT_EQ(TimeToCollision(5, 0, 1, 0, 1), kTtcHorizonS);         // moving apart
-  EXPECT_EQ(TimeToCollision(5, 2, -1, 0, 1), kTtcHorizonS);        // passes 2 m wide
-  EXPECT_EQ(TimeToCollision(50, 0, -1, 0, 1), kTtcHorizonS);       // beyond the horizon
-  EXPECT_EQ(TimeToCollision(5, 0, 0, 0, 1), kTtcHorizonS);         // standing still
+  EXPECT_EQ(TimeToCollision(0.5, 0, 1, 0, 1), 0.0);           // touching already
+  EXPECT_EQ(TimeToCollision(5, 0, 1, 0, 1), kTtcHorizonS);    // moving apart
+  EXPECT_EQ(TimeToCollision(5, 2, -1, 0, 1), kTtcHorizonS);   // passes 2 m wide
+  EXPECT_EQ(TimeToCollision(50, 0, -1, 0, 1), kTtcHorizonS);  // beyond the horizon
+  EXPECT_EQ(TimeToCollision(5, 0, 0, 0, 1), kTtcHorizonS);    // standing still
 }
 
 // Four steps of 0.1 s from (0, 0) facing the goal at (3, 0): two steps ahead at 1 m/s, a stop
