@@ -291,13 +291,14 @@ double BatchEnv::NearestPedestrianDistance(int env) const {
   return Dist(robot.x, robot.y, crowd_.px[k], crowd_.py[k]);
 }
 
-double BatchEnv::LeastTimeToCollision(int env) const {
+double BatchEnv::LeastTimeToCollision(int env, uint64_t among) const {
   // The robot slot carries the robot's velocity of this step (StepEnv).
   const int r = crowd_.Slot(env, 0);
   double ttc = kTtcHorizonS;
   for (int i = 1; i < capacity_; ++i) {
     const int k = crowd_.Slot(env, i);
-    if (!crowd_.active[k]) continue;
+    const bool listed = i - 1 < 64 ? ((among >> (i - 1)) & 1) != 0 : among == ~uint64_t(0);
+    if (!crowd_.active[k] || !listed) continue;
     ttc = std::min(ttc, TimeToCollision(crowd_.px[k] - crowd_.px[r], crowd_.py[k] - crowd_.py[r],
                                         crowd_.vx[k] - crowd_.vx[r], crowd_.vy[k] - crowd_.vy[r],
                                         config_.episode.collision_radius_m));
@@ -419,6 +420,7 @@ void BatchEnv::StepEnv(int env, int thread) {
   Observe(env);
   in.nearest_visible_ped_m = s.nearest_visible_m;
   in.nearest_ped_m = min_ped;
+  if (config_.reward.ped_ttc > 0) in.visible_ttc_s = LeastTimeToCollision(env, s.visible_mask);
   const RewardTerms reward =
       ComputeReward(config_.reward, config_.robot, ep.collision_radius_m, in);
   rewards_[env] = float(reward.total);

@@ -224,8 +224,9 @@ class BatchEnv {
   // and writes the memory slots of its vector observation.
   void Remember(int env, const RobotPose& pose, uint64_t visible);
   bool BrokenState(int env) const;
-  // The least time to collision between env's robot and its pedestrians, at their velocities.
-  double LeastTimeToCollision(int env) const;
+  // The least time to collision between env's robot and its pedestrians (bit i of `among`:
+  // pedestrian i), at their velocities.
+  double LeastTimeToCollision(int env, uint64_t among = ~uint64_t(0)) const;
 
   WorldConfig config_;
   int num_envs_ = 0, capacity_ = 0, threads_ = 1, vector_size_ = kVectorObsSize;

@@ -37,11 +37,13 @@ RewardTerms ComputeReward(const RewardConfig& c, const RobotConfig& robot,
       const double d = c.ped_avoidance_from == "all" ? in.nearest_ped_m : in.nearest_visible_ped_m;
       if (d <= r && r > ped_collision_radius_m)
         t.ped_avoidance = -c.ped_avoidance * (r - d) / (r - ped_collision_radius_m);
+      if (c.ped_ttc > 0 && in.visible_ttc_s < c.ped_ttc_horizon_s)
+        t.ped_ttc = -c.ped_ttc * (1.0 - in.visible_ttc_s / c.ped_ttc_horizon_s);
     }
     t.timestep = c.timestep;
   }
   t.total = t.goal + t.ped_collision + t.wall_contact + t.waypoint_reached + t.waypoint_distance +
-            t.orientation + t.ped_avoidance + t.timestep;
+            t.orientation + t.ped_avoidance + t.timestep + t.ped_ttc;
   return t;
 }
 

@@ -32,6 +32,12 @@ struct RewardConfig {
   // the penalty by turning a pedestrian out of its 90-degree field of view.
   std::string ped_avoidance_from = "visible";
   double timestep = -0.001;
+  // Not in the protocol (0: off): a penalty for being on a collision course with a visible
+  // pedestrian, -ped_ttc * (1 - ttc / ped_ttc_horizon_s) while the least time to collision
+  // (envs/social_metrics.h, at both agents' current velocities) is under the horizon. Where
+  // the distance term above acts only within 1 m, this one acts on what is coming.
+  double ped_ttc = 0.0;
+  double ped_ttc_horizon_s = 2.0;
   template <class V>
   void Visit(V& v) {
     v.Field("preset", preset, OneOf{{"rrl", "rl_baseline"}});
@@ -48,6 +54,8 @@ struct RewardConfig {
     v.Field("ped_avoidance_radius_m", ped_avoidance_radius_m, Range{0.0, 10.0});
     v.Field("ped_avoidance_from", ped_avoidance_from, OneOf{{"visible", "all"}});
     v.Field("timestep", timestep);
+    v.Field("ped_ttc", ped_ttc, Range{0.0, 100.0});
+    v.Field("ped_ttc_horizon_s", ped_ttc_horizon_s, Range{0.1, 10.0});
   }
 };
 
@@ -64,11 +72,14 @@ struct RewardInputs {
   // Centre distances of the nearest visible pedestrian and of the nearest one at all.
   double nearest_visible_ped_m = std::numeric_limits<double>::infinity();
   double nearest_ped_m = std::numeric_limits<double>::infinity();
+  // The least time to collision with a visible pedestrian (the horizon of social_metrics.h
+  // when none is on a collision course).
+  double visible_ttc_s = std::numeric_limits<double>::infinity();
 };
 
 struct RewardTerms {
   double goal = 0, ped_collision = 0, wall_contact = 0, waypoint_reached = 0;
-  double waypoint_distance = 0, orientation = 0, ped_avoidance = 0, timestep = 0;
+  double waypoint_distance = 0, orientation = 0, ped_avoidance = 0, timestep = 0, ped_ttc = 0;
   double total = 0;
 };
 

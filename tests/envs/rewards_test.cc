@@ -86,6 +86,22 @@ TEST(Rewards, PedestrianAvoidanceRamp) {
   EXPECT_EQ(Reward(in).ped_avoidance, 0.0);
 }
 
+TEST(Rewards, TimeToCollisionTermIsOffByDefaultAndRampsUnderTheHorizon) {
+  RewardInputs in;
+  in.visible_ttc_s = 0.5;
+  EXPECT_EQ(Reward(in).ped_ttc, 0.0);  // the protocol's reward has no such term
+  RewardConfig c;
+  c.ped_ttc = 2.0;
+  c.ped_ttc_horizon_s = 2.0;
+  EXPECT_NEAR(Reward(in, c).ped_ttc, -1.5, 1e-12);  // -2 (1 - 0.5 / 2)
+  EXPECT_NEAR(Reward(in, c).total, -1.5 + c.timestep, 1e-12);
+  in.visible_ttc_s = 2.5;
+  EXPECT_EQ(Reward(in, c).ped_ttc, 0.0);
+  c.preset = "rl_baseline";  // the baseline has no avoidance terms
+  in.visible_ttc_s = 0.5;
+  EXPECT_EQ(Reward(in, c).ped_ttc, 0.0);
+}
+
 TEST(Rewards, AvoidanceCountsUnseenPedestriansOnlyWhenAskedTo) {
   RewardInputs in;
   in.nearest_visible_ped_m = std::numeric_limits<double>::infinity();  // turned out of view
