@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "core/error.h"
+#include "engine/eval.h"
 #include "envs/grid_ops.h"
 #include "envs/map_loaders.h"
 #include "envs/sensor.h"
@@ -107,6 +108,15 @@ EpisodeView LoadEpisodeView(const h5::File& file, int episode, const std::string
   v.fov_deg = AttrOr(file, "sensor_fov_deg", 90);
   v.range_m = AttrOr(file, "sensor_range_m", 5);
   v.num_rays = file.HasAttr("sensor_num_rays") ? int(file.IntAttr("sensor_num_rays")) : 80;
+  v.ppp = global == "ppp";
+  if (v.ppp && file.HasAttr("config")) {
+    // The run's own PPP values (its config as eval resolved it), else the defaults.
+    try {
+      v.ppp_config =
+          ConfigFromYaml<EvalRunConfig>(YAML::Load(file.StringAttr("config"))).global.ppp;
+    } catch (const std::exception&) {
+    }
+  }
   const std::string dir = maps_dir.empty() ? file.StringAttr("maps_dir") : maps_dir;
   v.grid = LoadMap(v.scene, ResolveMapsDir(dir));
   return v;
@@ -122,11 +132,39 @@ EpisodePainter::EpisodePainter(const EpisodeView& view, int px_per_cell)
   base_.Ring(v_.goal_x, v_.goal_y, v_.goal_radius_m, colors::kGoal, 1.5);
 }
 
+void EpisodePainter::DrawPppField(Canvas& c, int t) const {
+  const float* r = &v_.robot[size_t(t) * 5];
+  const OccupancyGrid& g = v_.grid;
+  const double reach = 3.0 * std::max(v_.ppp_config.sigma_along_m, v_.ppp_config.standing_sigma_m);
+  for (int i = 0; i < v_.num_peds; ++i) {
+    const size_t k = size_t(t) * v_.num_peds + i;
+    if (!v_.peds_active[k] || !v_.peds_visible[k]) continue;
+    // Velocity from the last step's motion, as the replanner's snapshot has it.
+    PedSnapshot ped{v_.peds_xy[2 * k], v_.peds_xy[2 * k + 1], 0, 0};
+    if (t > 0) {
+      const size_t kp = size_t(t - 1) * v_.num_peds + i;
+      ped.vx = float((ped.x - v_.peds_xy[2 * kp]) / v_.dt_s);
+      ped.vy = float((ped.y - v_.peds_xy[2 * kp + 1]) / v_.dt_s);
+    }
+    const double d = std::hypot(ped.x - r[0], ped.y - r[1]);
+    auto cell = [&](double w, double o) { return int(std::floor((w - o) / g.resolution())); };
+    const int cx0 = cell(ped.x - reach, g.origin().x), cx1 = cell(ped.x + reach, g.origin().x);
+    const int cy0 = cell(ped.y - reach, g.origin().y), cy1 = cell(ped.y + reach, g.origin().y);
+    for (int cy = std::max(0, cy0); cy <= std::min(g.height() - 1, cy1); ++cy)
+      for (int cx = std::max(0, cx0); cx <= std::min(g.width() - 1, cx1); ++cx) {
+        const double gv = PppGaussian(v_.ppp_config, ped, d, g.CellCenterX(cx), g.CellCenterY(cy));
+        if (gv >= 0.05 && g.at(cx, cy) == Cell::kFree)
+          c.FillCell(cx, cy, Mix(colors::kCostLow, colors::kCostHigh, gv), std::min(0.7, gv));
+      }
+  }
+}
+
 Image EpisodePainter::Frame(int t) const {
   t = std::clamp(t, 0, v_.rows - 1);
   Canvas c = base_;
   const float* r = &v_.robot[size_t(t) * 5];
   const double rx = r[0], ry = r[1], yaw = r[2];
+  if (v_.ppp) DrawPppField(c, t);
 
   // Field of view and where each ray stopped.
   const double fov = v_.fov_deg * M_PI / 180.0;

@@ -8,6 +8,8 @@
 //   - pedestrians the sensor sees (filled magenta) and those it does not (hollow grey), with
 //     headings;
 //   - the waypoints in force, the path so far, start and goal, and a step / time counter;
+//   - when PPP plans, its soft cost field of the pedestrians seen in that step (PppGaussian,
+//     with the run's global.ppp values), as a heat ramp;
 //   - on the last frame, the outcome, with a red ring where a collision happened.
 // Files written before `peds_visible` was recorded draw every pedestrian as seen.
 #include <string>
@@ -15,6 +17,7 @@
 
 #include "engine/hdf5.h"
 #include "engine/render.h"
+#include "envs/global_planner.h"
 #include "envs/grid.h"
 
 namespace socnav {
@@ -31,6 +34,8 @@ struct EpisodeView {
   double ped_radius_m = 0.5, body_radius_m = 0.15, dt_s = 0.1, inflation_radius_m = 0.25;
   double fov_deg = 90, range_m = 5;
   int num_rays = 80;
+  bool ppp = false;  // the run's global planner is PPP: frames draw its cost field
+  PppConfig ppp_config;
   OccupancyGrid grid;
 };
 
@@ -49,6 +54,7 @@ class EpisodePainter {
   Image Frame(int t) const;
 
  private:
+  void DrawPppField(Canvas& c, int t) const;
   const EpisodeView& v_;
   std::vector<uint8_t> inflated_;
   Canvas base_;

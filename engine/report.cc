@@ -31,11 +31,20 @@ std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -55,7 +64,7 @@ std::string Num(const json& v, int decimals = 2) {
 
 struct Series {
   std::string name;
-  std::vector<double> values;  // one per category (bar charts)
+  std::vector<double> values;                     // one per category (bar charts)
   std::vector<std::pair<double, double>> points;  // (x, y) (line charts)
 };
 
@@ -65,8 +74,8 @@ std::string Legend(const std::vector<Series>& series, int x, int y) {
     const int yy = y + int(i) * 16;
     s += "<rect x='" + std::to_string(x) + "' y='" + std::to_string(yy - 9) +
          "' width='10' height='10' fill='" + SeriesColor(i) + "'/>";
-    s += "<text x='" + std::to_string(x + 14) + "' y='" + std::to_string(yy) +
-         "' font-size='11'>" + Escape(series[i].name) + "</text>";
+    s += "<text x='" + std::to_string(x + 14) + "' y='" + std::to_string(yy) + "' font-size='11'>" +
+         Escape(series[i].name) + "</text>";
   }
   return s;
 }
@@ -85,8 +94,8 @@ std::string BarChart(const std::string& title, const std::vector<std::string>& c
   for (int k = 0; k <= 4; ++k) {
     const double v = y_max * k / 4;
     const int y = top + plot_h - int(plot_h * k / 4);
-    s += "<line x1='" + std::to_string(left) + "' x2='" + std::to_string(left + plot_w) +
-         "' y1='" + std::to_string(y) + "' y2='" + std::to_string(y) + "' stroke='#ddd'/>";
+    s += "<line x1='" + std::to_string(left) + "' x2='" + std::to_string(left + plot_w) + "' y1='" +
+         std::to_string(y) + "' y2='" + std::to_string(y) + "' stroke='#ddd'/>";
     s += "<text x='" + std::to_string(left - 4) + "' y='" + std::to_string(y + 4) +
          "' font-size='10' text-anchor='end'>" + Num(v, y_max >= 10 ? 0 : 1) + unit + "</text>";
   }
@@ -97,8 +106,8 @@ std::string BarChart(const std::string& title, const std::vector<std::string>& c
       if (!std::isfinite(v)) continue;
       const int h = int(std::lround(plot_h * std::clamp(v / y_max, 0.0, 1.0)));
       s += "<rect x='" + std::to_string(x0 + int(i) * bar) + "' y='" +
-           std::to_string(top + plot_h - h) + "' width='" + std::to_string(bar - 1) +
-           "' height='" + std::to_string(h) + "' fill='" + SeriesColor(i) + "'><title>" +
+           std::to_string(top + plot_h - h) + "' width='" + std::to_string(bar - 1) + "' height='" +
+           std::to_string(h) + "' fill='" + SeriesColor(i) + "'><title>" +
            Escape(series[i].name + ", " + categories[c] + ": " + Num(v)) + "</title></rect>";
     }
     const int cx = x0 + int(series.size()) * bar / 2, ly = top + plot_h + 12;
@@ -134,11 +143,10 @@ std::string LineChart(const std::string& title, const std::vector<Series>& serie
        Escape(title) + "</text>";
   for (int k = 0; k <= 4; ++k) {
     const double yv = y0 + (y1 - y0) * k / 4, xv = x0 + (x1 - x0) * k / 4;
-    s += "<line x1='" + std::to_string(left) + "' x2='" + std::to_string(left + plot_w) +
-         "' y1='" + Num(Y(yv), 1) + "' y2='" + Num(Y(yv), 1) + "' stroke='#ddd'/>";
+    s += "<line x1='" + std::to_string(left) + "' x2='" + std::to_string(left + plot_w) + "' y1='" +
+         Num(Y(yv), 1) + "' y2='" + Num(Y(yv), 1) + "' stroke='#ddd'/>";
     s += "<text x='" + std::to_string(left - 4) + "' y='" + Num(Y(yv) + 4, 1) +
-         "' font-size='10' text-anchor='end'>" + Num(yv, std::abs(y1 - y0) < 1 ? 3 : 1) +
-         "</text>";
+         "' font-size='10' text-anchor='end'>" + Num(yv, std::abs(y1 - y0) < 1 ? 3 : 1) + "</text>";
     s += "<text x='" + Num(X(xv), 1) + "' y='" + std::to_string(top + plot_h + 14) +
          "' font-size='10' text-anchor='middle'>" + Num(xv, std::abs(x1 - x0) < 10 ? 1 : 0) +
          "</text>";
@@ -217,7 +225,8 @@ std::vector<Series> GroupSeries(const std::vector<EvalRun>& runs, const std::str
     Series s{r.label, {}, {}};
     for (const auto& c : cats) {
       const json& g = r.summary[group];
-      s.values.push_back(g.contains(c) && g[c][field].is_number() ? g[c][field].get<double>() : NAN);
+      s.values.push_back(g.contains(c) && g[c][field].is_number() ? g[c][field].get<double>()
+                                                                  : NAN);
     }
     out.push_back(std::move(s));
   }
@@ -237,8 +246,9 @@ std::vector<std::string> Categories(const std::vector<EvalRun>& runs, const std:
       if (std::find(cats.begin(), cats.end(), c) == cats.end()) cats.push_back(c);
   }
   if (group == "by_peds")  // numeric order, not the keys' text order
-    std::sort(cats.begin(), cats.end(),
-              [](const std::string& a, const std::string& b) { return std::stoi(a) < std::stoi(b); });
+    std::sort(cats.begin(), cats.end(), [](const std::string& a, const std::string& b) {
+      return std::stoi(a) < std::stoi(b);
+    });
   return cats;
 }
 
@@ -311,8 +321,9 @@ std::string OverviewTable(const std::vector<EvalRun>& runs) {
     for (const auto& k : keys) s += "<td>" + Num(social.value(k, json()), 3) + "</td>";
     s += "</tr>";
   }
-  return s + "</table><p class='note'>Means over episodes (min_ped_dist_m over episodes with "
-             "pedestrians); definitions in envs/social_metrics.h.</p>";
+  return s +
+         "</table><p class='note'>Means over episodes (min_ped_dist_m over episodes with "
+         "pedestrians); definitions in envs/social_metrics.h.</p>";
 }
 
 // The failures of one run by kind, with up to `n` animated episodes of each.
@@ -320,8 +331,8 @@ std::string FailureSection(const EvalRun& run, const ReportOptions& opt) {
   std::map<std::string, std::vector<int>> kinds;
   for (const auto& row : run.episodes) {
     if (row.count("success") && row.at("success") == "1") continue;
-    const std::string what = row.count("collision") && row.at("collision") == "1" ? "collision"
-                                                                                  : "time-out";
+    const std::string what =
+        row.count("collision") && row.at("collision") == "1" ? "collision" : "time-out";
     kinds[what + ", " + (row.count("mode") ? row.at("mode") : "?")].push_back(
         std::stoi(row.at("episode")));
   }
@@ -335,8 +346,9 @@ std::string FailureSection(const EvalRun& run, const ReportOptions& opt) {
   s += "</table>";
   const fs::path h5 = run.dir / "trajectories.h5";
   if (!fs::exists(h5))
-    return s + "<p class='note'>No trajectories.h5 here: run <code>socnav eval … "
-               "--trajectories</code> to see the episodes.</p>";
+    return s +
+           "<p class='note'>No trajectories.h5 here: run <code>socnav eval … "
+           "--trajectories</code> to see the episodes.</p>";
   const h5::File file = h5::File::Open(h5.string());
   std::set<int> complete;
   for (const auto& [k, outcome] : ListEpisodes(file)) complete.insert(k);
@@ -403,18 +415,20 @@ std::string TrainingSection(const fs::path& dir) {
   std::string baseline;
   for (const json& v : val)
     if (v.contains("baseline"))
-      baseline = " The " + v["baseline"].get<std::string>() + " baseline scores " +
-                 Num(v["sr"]) + " % on the same validation episodes.";
-  s += "<p>" + std::to_string(val.size()) + " validation rows, " +
-       std::to_string(metrics.size()) + " metrics rows." + Escape(baseline) + "</p>";
+      baseline = " The " + v["baseline"].get<std::string>() + " baseline scores " + Num(v["sr"]) +
+                 " % on the same validation episodes.";
+  s += "<p>" + std::to_string(val.size()) + " validation rows, " + std::to_string(metrics.size()) +
+       " metrics rows." + Escape(baseline) + "</p>";
   s += "<div class='plots'>";
-  s += LineChart("validation SR against env steps", {Points("validation SR", val, "env_steps", "sr"),
-                 Points("training episodes SR", metrics, "env_steps", "sr")},
+  s += LineChart("validation SR against env steps",
+                 {Points("validation SR", val, "env_steps", "sr"),
+                  Points("training episodes SR", metrics, "env_steps", "sr")},
                  "env steps", "SR %");
   s += LineChart("validation SR against wall-clock",
                  {Points("validation SR", val, "wall_s", "sr", 1.0 / 60)}, "minutes", "SR %");
-  s += LineChart("losses", {Points("critic", metrics, "env_steps", "critic_loss"),
-                            Points("actor", metrics, "env_steps", "actor_loss")},
+  s += LineChart("losses",
+                 {Points("critic", metrics, "env_steps", "critic_loss"),
+                  Points("actor", metrics, "env_steps", "actor_loss")},
                  "env steps", "loss");
   s += LineChart("entropy temperature", {Points("alpha", metrics, "env_steps", "alpha")},
                  "env steps", "alpha");
@@ -479,8 +493,8 @@ std::string BuildReport(const ReportOptions& opt) {
   std::string title = "socnav report";
   for (const EvalRun& r : evals) title += " · " + r.label;
   return "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>" + Escape(title) +
-         "</title><style>" + kStyle + "</style></head><body><h1>" + Escape(title) + "</h1>" +
-         body + "</body></html>\n";
+         "</title><style>" + kStyle + "</style></head><body><h1>" + Escape(title) + "</h1>" + body +
+         "</body></html>\n";
 }
 
 }  // namespace socnav

@@ -21,8 +21,7 @@ int RunReport(ReportArgs& args) {
   for (const auto& d : args.dirs) args.options.dirs.emplace_back(d);
   const std::string html = BuildReport(args.options);
   WriteFileAtomic(args.out, html);
-  const double s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("report: %s (%.1f MB, %zu folders, %.1f s)\n", args.out.c_str(),
               double(html.size()) / 1e6, args.dirs.size(), s);
   return 0;

@@ -35,9 +35,9 @@ TEST(ReportCli, PageRendersInChromiumWithTablesPlotsAndEpisodes) {
                              (dir / "eval").string());
   ASSERT_EQ(ev.status, 0) << ev.output;
   const fs::path page = dir / "report.html";
-  const auto rep = RunCommand(kBin + " report " + (dir / "eval").string() + " " +
-                              std::string(SOCNAV_SOURCE_DIR) +
-                              "/experiments/results/general/runs/general-s0 --out " + page.string());
+  const auto rep = RunCommand(
+      kBin + " report " + (dir / "eval").string() + " " + std::string(SOCNAV_SOURCE_DIR) +
+      "/experiments/results/general/runs/general-s0 --out " + page.string());
   ASSERT_EQ(rep.status, 0) << rep.output;
   const std::string html = ReadFile(page);
   EXPECT_EQ(html.find("http://"), html.find("http://www.w3.org/2000/svg"));  // no fetches
