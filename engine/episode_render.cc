@@ -125,7 +125,8 @@ EpisodeView LoadEpisodeView(const h5::File& file, int episode, const std::string
 EpisodePainter::EpisodePainter(const EpisodeView& view, int px_per_cell)
     : v_(view),
       inflated_(InflatedFreeMask(view.grid, view.inflation_radius_m)),
-      base_(view.grid, KnownWindow(view.grid, 10), px_per_cell == 0 ? 4 : px_per_cell) {
+      base_(view.grid, KnownWindow(view.grid, 10), px_per_cell == 0 ? 4 : px_per_cell),
+      frame_(base_) {
   base_.DrawMap(v_.grid, &inflated_);
   base_.Marker(v_.robot[0], v_.robot[1], MarkerShape::kSquare, 8, colors::kStart);
   base_.Marker(v_.goal_x, v_.goal_y, MarkerShape::kDiamond, 10, colors::kGoal);
@@ -159,9 +160,10 @@ void EpisodePainter::DrawPppField(Canvas& c, int t) const {
   }
 }
 
-Image EpisodePainter::Frame(int t) const {
+const Image& EpisodePainter::Frame(int t) {
   t = std::clamp(t, 0, v_.rows - 1);
-  Canvas c = base_;
+  frame_ = base_;  // copy-assignment keeps frame_'s buffer: no allocation per frame
+  Canvas& c = frame_;
   const float* r = &v_.robot[size_t(t) * 5];
   const double rx = r[0], ry = r[1], yaw = r[2];
   if (v_.ppp) DrawPppField(c, t);

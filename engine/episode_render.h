@@ -50,14 +50,15 @@ class EpisodePainter {
  public:
   // px_per_cell 0: 4, fewer for big maps.
   explicit EpisodePainter(const EpisodeView& view, int px_per_cell = 0);
-  // The picture of row t (0 .. rows - 1).
-  Image Frame(int t) const;
+  // The picture of row t (0 .. rows - 1), valid until the next call: frames are drawn into one
+  // reused canvas (a fresh one per frame cost more in page faults than the drawing).
+  const Image& Frame(int t);
 
  private:
   void DrawPppField(Canvas& c, int t) const;
   const EpisodeView& v_;
   std::vector<uint8_t> inflated_;
-  Canvas base_;
+  Canvas base_, frame_;
 };
 
 // The bounding box of the grid's free cells, with a margin: the part of a map worth drawing.

@@ -91,9 +91,10 @@ std::string BarChart(const std::string& title, const std::vector<std::string>& c
                   std::to_string(width) + "' height='" + std::to_string(height) + "'>";
   s += "<text x='" + std::to_string(left) + "' y='16' font-size='13' font-weight='bold'>" +
        Escape(title) + "</text>";
-  for (int k = 0; k <= 4; ++k) {
-    const double v = y_max * k / 4;
-    const int y = top + plot_h - int(plot_h * k / 4);
+  const int ticks = y_max == 100 ? 4 : 5;  // round tick values for 5, 10, 25 and 50 too
+  for (int k = 0; k <= ticks; ++k) {
+    const double v = y_max * k / ticks;
+    const int y = top + plot_h - int(plot_h * k / ticks);
     s += "<line x1='" + std::to_string(left) + "' x2='" + std::to_string(left + plot_w) + "' y1='" +
          std::to_string(y) + "' y2='" + std::to_string(y) + "' stroke='#ddd'/>";
     s += "<text x='" + std::to_string(left - 4) + "' y='" + std::to_string(y + 4) +
@@ -312,13 +313,16 @@ std::string OverviewTable(const std::vector<EvalRun>& runs) {
       for (const auto& [k, v] : r.summary["pooled"]["social"].items())
         if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
   if (keys.empty()) return s;
-  s += "<h2>Social-navigation metrics</h2><table><tr><th>planner</th>";
-  for (const auto& k : keys) s += "<th>" + Escape(k) + "</th>";
+  // Metrics as rows, planners as columns: the table stays narrow with many metrics.
+  s += "<h2>Social-navigation metrics</h2><table><tr><th>metric</th>";
+  for (const EvalRun& r : runs) s += "<th>" + Escape(r.label) + "</th>";
   s += "</tr>";
-  for (const EvalRun& r : runs) {
-    s += "<tr><td>" + Escape(r.label) + "</td>";
-    const json social = r.summary["pooled"].value("social", json::object());
-    for (const auto& k : keys) s += "<td>" + Num(social.value(k, json()), 3) + "</td>";
+  for (const auto& k : keys) {
+    s += "<tr><td>" + Escape(k) + "</td>";
+    for (const EvalRun& r : runs) {
+      const json social = r.summary["pooled"].value("social", json::object());
+      s += "<td>" + Num(social.value(k, json()), 3) + "</td>";
+    }
     s += "</tr>";
   }
   return s +
@@ -361,7 +365,7 @@ std::string FailureSection(const EvalRun& run, const ReportOptions& opt) {
       if (shown >= opt.examples_per_kind) break;
       if (!complete.count(k)) continue;
       const EpisodeView view = LoadEpisodeView(file, k, opt.maps_dir);
-      const EpisodePainter painter(view, opt.px_per_cell);
+      EpisodePainter painter(view, opt.px_per_cell);
       const fs::path gif = tmp / ("episode_" + std::to_string(k) + ".gif");
       auto anim = OpenAnimation(gif, std::max(1, int(std::lround(1.0 / view.dt_s)) / opt.every));
       for (int t = 0; t < view.rows; ++t)

@@ -14,6 +14,7 @@ set(socnav_commands
   cmd_report.cc
   cmd_bench_env.cc
   cmd_bench_dwa.cc
+  cmd_bench_render.cc
   cmd_sweep.cc
 )
 # The commit the binaries are built from (socnav --version), refreshed at every build.

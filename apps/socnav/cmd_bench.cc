@@ -315,6 +315,7 @@ void AddBenchCommands(CLI::App& root, Runner* run) {
   AddBenchDwaCommand(bench, run);
   AddBenchLearnerCommand(bench, run);
   AddBenchTrainCommand(bench, run);
+  AddBenchRenderCommand(bench, run);
 }
 
 }  // namespace socnav::cli

@@ -31,7 +31,7 @@ struct RenderEpisodeArgs {
 
 // Draws one episode into `out` (an animation file, or a folder of PNG frames); the frame count.
 int RenderOne(const EpisodeView& view, const fs::path& out, const RenderEpisodeArgs& args) {
-  const EpisodePainter painter(view, args.px_per_cell);
+  EpisodePainter painter(view, args.px_per_cell);
   std::unique_ptr<Animation> anim;
   // A name with an extension is an animation (.gif or .mp4, else OpenAnimation refuses it);
   // one without is a folder of PNG frames.
@@ -44,7 +44,7 @@ int RenderOne(const EpisodeView& view, const fs::path& out, const RenderEpisodeA
   int frames = 0;
   for (int t = 0; t < view.rows; ++t) {
     if (t % args.every != 0 && t != view.rows - 1) continue;
-    const Image frame = painter.Frame(t);
+    const Image& frame = painter.Frame(t);
     if (anim) {
       anim->AddFrame(frame);
     } else {

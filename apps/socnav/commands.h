@@ -80,5 +80,6 @@ void AddBenchEnvCommand(CLI::App* bench, Runner* run);
 void AddBenchDwaCommand(CLI::App* bench, Runner* run);
 void AddBenchLearnerCommand(CLI::App* bench, Runner* run);
 void AddBenchTrainCommand(CLI::App* bench, Runner* run);
+void AddBenchRenderCommand(CLI::App* bench, Runner* run);
 
 }  // namespace socnav::cli

@@ -47,7 +47,7 @@ TEST(KnownWindow, CropsToTheFreeCellsAndAMargin) {
 
 TEST(EpisodePainter, SeenAndUnseenPedestriansAndTheRobotStandOut) {
   const EpisodeView v = OneStep();
-  const EpisodePainter painter(v, 4);
+  EpisodePainter painter(v, 4);
   const Image im = painter.Frame(0);
   // The window: the free cells 11..68 and 10 cells all round, 4 px a cell.
   EXPECT_EQ(im.width, (58 + 20) * 4);
