@@ -18,6 +18,13 @@ class InputError : public Error {
       : Error(path.empty() ? problem : path + ": " + problem) {}
 };
 
+// An input file that does not exist (a map, scene set, config, checkpoint): its own kind so that
+// callers (Python's socnav.MissingFileError) need not read the message.
+class MissingFileError : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 // A configuration key, type or value that is not valid.
 class ConfigError : public Error {
  public:

@@ -16,7 +16,7 @@ namespace socnav {
 
 std::string ReadFile(const std::filesystem::path& path) {
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(path.string(), "no such file");
+  if (!std::filesystem::exists(path, ec)) throw MissingFileError(path.string(), "no such file");
   if (std::filesystem::is_directory(path, ec))
     throw InputError(path.string(), "is a directory, expected a file");
   std::ifstream in(path, std::ios::binary);

@@ -204,7 +204,7 @@ File File::Create(const std::filesystem::path& path) {
 File File::Open(const std::filesystem::path& path, bool writable) {
   QuietErrors();
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(path.string(), "no such file");
+  if (!std::filesystem::exists(path, ec)) throw MissingFileError(path.string(), "no such file");
   if (H5Fis_hdf5(path.c_str()) <= 0)
     throw InputError(path.string(), "not an HDF5 file (or damaged)");
   Handle h(H5Fopen(path.c_str(), writable ? H5F_ACC_RDWR : H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);

@@ -236,7 +236,8 @@ OccupancyGrid LoadMap(const std::string& spec, const std::filesystem::path& maps
   const std::filesystem::path file = maps_dir / (spec + ".png");
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec))
-    throw InputError(spec, "no such map: looked for " + file.string() +
+    throw MissingFileError(spec,
+                           "no such map: looked for " + file.string() +
                                " (the maps folder comes from $SOCNAV_MAPS, else config maps.dir; "
                                "proc:<seed> needs no files)");
   OccupancyGrid grid = LoadIgibsonPng(file);

@@ -72,7 +72,8 @@ inline float OrcaObstacleReach(const OrcaConfig& c) {
   return float(c.time_horizon_obst * c.max_speed + c.radius);
 }
 
-// The per-agent fields, declared once: allocation, ClearEnv and ForEachField all use this list.
+// The per-agent fields, declared once: the declarations below, allocation and ClearEnv use this
+// list.
 #define SOCNAV_CROWD_FLOAT_FIELDS(X) \
   X(px) X(py) X(vx) X(vy) X(pref_vx) X(pref_vy) X(radius) X(max_speed) X(new_vx) X(new_vy)
 #define SOCNAV_CROWD_BYTE_FIELDS(X) X(active) X(external) X(reverted)
@@ -102,15 +103,6 @@ class CrowdState {
   void ClearEnv(int env);
   // Slot i of env: active, not external, at (x, y), at rest, with the config's radius and speed.
   void SetAgent(const OrcaConfig& config, int env, int i, float x, float y);
-
-  // Calls f(name, std::vector<float>&) and then f(name, std::vector<uint8_t>&) for every field.
-  template <class F>
-  void ForEachField(F&& f) {
-#define SOCNAV_VISIT_FIELD(name) f(#name, name);
-    SOCNAV_CROWD_FLOAT_FIELDS(SOCNAV_VISIT_FIELD)
-    SOCNAV_CROWD_BYTE_FIELDS(SOCNAV_VISIT_FIELD)
-#undef SOCNAV_VISIT_FIELD
-  }
 
  private:
   int num_envs_, capacity_;

@@ -121,7 +121,7 @@ std::filesystem::path ResolveSceneSetPath(const std::string& spec) {
   const auto builtin =
       std::filesystem::path(SOCNAV_SOURCE_DIR) / "configs" / "scenes" / (spec + ".yaml");
   if (spec.find('/') == std::string::npos && std::filesystem::exists(builtin)) return builtin;
-  throw InputError(spec, "no such scene-set file (nor configs/scenes/" + spec + ".yaml)");
+  throw MissingFileError(spec, "no such scene-set file (nor configs/scenes/" + spec + ".yaml)");
 }
 
 std::string ResolveAutoSceneSet(const std::string& split, const std::filesystem::path& maps_dir,

@@ -220,7 +220,6 @@ class Sensor {
   int num_rays() const { return num_rays_; }
   int map_cells() const { return n_; }
   // Precomputed ego traversal size (cells over all rays), for benchmarks and tests.
-  int table_size() const { return int(ego_cell_.size()); }
 
  private:
   SensorConfig config_;

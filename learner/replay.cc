@@ -488,7 +488,7 @@ void ReplayBuffer::Save(const std::filesystem::path& path) const {
 void ReplayBuffer::Load(const std::filesystem::path& path) {
   const std::string p = path.string();
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(p, "no such file");
+  if (!std::filesystem::exists(path, ec)) throw MissingFileError(p, "no such file");
   // Counters go into locals first so a failed load leaves an empty, consistent buffer.
   auto clear = [&] {
     for (auto& m : members_) m.clear();

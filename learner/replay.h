@@ -101,7 +101,6 @@ class ReplayBuffer {
   int64_t size() const;
   int64_t added() const { return added_; }
   int64_t capacity() const { return config_.capacity; }
-  int64_t kind_count(int kind) const { return int64_t(members_[kind].size()); }
   const ObsSpec& spec() const { return spec_; }
   int num_envs() const { return num_envs_; }
 

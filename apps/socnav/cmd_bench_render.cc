@@ -1,11 +1,12 @@
 // `socnav bench render <trajectories.h5> --episode K [--frames N] [--json]`: the cost of an
 // animated episode (issue 32's target: 500 frames in at most 2 s). Draws N frames of the
 // episode (cycling through its steps) and encodes them as a GIF, timing the two apart.
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include "apps/socnav/commands.h"
 #include "engine/animation.h"
@@ -32,8 +33,8 @@ int RunBenchRender(const BenchRenderArgs& args) {
   const h5::File file = h5::File::Open(args.file);
   const EpisodeView view = LoadEpisodeView(file, args.episode);
   EpisodePainter painter(view, args.px_per_cell);
-  const fs::path gif = fs::temp_directory_path() / ("socnav_bench_render_" +
-                                                    std::to_string(::getpid()) + ".gif");
+  const fs::path gif =
+      fs::temp_directory_path() / ("socnav_bench_render_" + std::to_string(::getpid()) + ".gif");
   auto anim = OpenAnimation(gif, 10);
   Clock::duration draw{}, encode{};
   int width = 0, height = 0;
@@ -53,17 +54,18 @@ int RunBenchRender(const BenchRenderArgs& args) {
   fs::remove(gif);
   const double total = Seconds(draw) + Seconds(encode);
   if (args.json) {
-    nlohmann::json j = {{"bench", "render"},         {"frames", args.frames},
-                        {"width", width},            {"height", height},
-                        {"draw_s", Seconds(draw)},   {"encode_s", Seconds(encode)},
-                        {"total_s", total},          {"frames_per_s", args.frames / total},
-                        {"gif_bytes", bytes},        {"scene", view.scene}};
+    nlohmann::json j = {{"bench", "render"},       {"frames", args.frames},
+                        {"width", width},          {"height", height},
+                        {"draw_s", Seconds(draw)}, {"encode_s", Seconds(encode)},
+                        {"total_s", total},        {"frames_per_s", args.frames / total},
+                        {"gif_bytes", bytes},      {"scene", view.scene}};
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::printf("render: %d frames of %dx%d px (%s): draw %.2f s, GIF %.2f s, %.0f frames/s, "
-                "%.1f MB\n",
-                args.frames, width, height, view.scene.c_str(), Seconds(draw), Seconds(encode),
-                args.frames / total, bytes / 1e6);
+    std::printf(
+        "render: %d frames of %dx%d px (%s): draw %.2f s, GIF %.2f s, %.0f frames/s, "
+        "%.1f MB\n",
+        args.frames, width, height, view.scene.c_str(), Seconds(draw), Seconds(encode),
+        args.frames / total, bytes / 1e6);
   }
   return 0;
 }

@@ -33,7 +33,7 @@ int RunBenchTrain(const BenchTrainArgs& args) {
   SplitConfigArgs("bench train", args.positional, &config_path, &overrides);
   if (config_path.empty()) config_path = SOCNAV_SOURCE_DIR "/configs/train/rrl.yaml";
   if (!std::filesystem::is_regular_file(config_path))
-    throw InputError(config_path, "no such config file");
+    throw MissingFileError(config_path, "no such config file");
   if (!(args.seconds > 0)) throw UsageError("--seconds: must be positive");
   if (args.warmup < 0) throw UsageError("--warmup: must be at least 0");
   if (args.replay < 1) throw UsageError("--replay: must be at least 1");

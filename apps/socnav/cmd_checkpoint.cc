@@ -20,7 +20,8 @@ struct CheckpointInfoArgs {
 int RunCheckpointInfo(const CheckpointInfoArgs& args) {
   std::filesystem::path p(args.path);
   if (std::filesystem::is_directory(p)) p /= "learner.ckpt";
-  if (!std::filesystem::is_regular_file(p)) throw InputError(p.string(), "no such checkpoint");
+  if (!std::filesystem::is_regular_file(p))
+    throw MissingFileError(p.string(), "no such checkpoint");
   const nlohmann::json j = CheckpointInfo(p);
   if (args.json) {
     std::printf("%s\n", j.dump().c_str());

@@ -79,7 +79,7 @@ int RunEvalCommand(const EvalArgs& args) {
   std::vector<std::string> overrides;
   SplitConfigArgs("eval", args.positional, &config_path, &overrides);
   if (!config_path.empty() && !std::filesystem::is_regular_file(config_path))
-    throw InputError(config_path, "no such config file");
+    throw MissingFileError(config_path, "no such config file");
   YAML::Node root = LoadYamlTree(config_path, overrides);
   if (!root.IsDefined() || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) throw ConfigError("config: the top level must be a map of sections");

@@ -31,7 +31,7 @@ int RunTrainCommand(const TrainArgs& args) {
   if (config_path.empty())
     throw UsageError("train: expected a config file first (e.g. configs/train/quick.yaml)");
   if (!std::filesystem::is_regular_file(config_path))
-    throw InputError(config_path, "no such config file");
+    throw MissingFileError(config_path, "no such config file");
   if (args.budget_steps < -1) throw UsageError("--budget-steps: must be at least 0");
   if (args.budget_minutes < -1) throw UsageError("--budget-minutes: must be at least 0");
   const TrainConfig config =
@@ -92,7 +92,8 @@ int RunAverageCommand(const AverageArgs& args) {
   for (const auto& in : args.inputs) {
     std::filesystem::path p(in);
     if (std::filesystem::is_directory(p)) p /= "learner.ckpt";
-    if (!std::filesystem::is_regular_file(p)) throw InputError(p.string(), "no such checkpoint");
+    if (!std::filesystem::is_regular_file(p))
+      throw MissingFileError(p.string(), "no such checkpoint");
     inputs.push_back(p);
   }
   AverageCheckpoints(inputs, args.out);

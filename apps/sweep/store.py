@@ -145,11 +145,6 @@ def released_lease():
             "released": True}
 
 
-def lease_is_mine(lease):
-    return bool(lease) and lease.get("host") == HOST and lease.get("pid") == os.getpid() and \
-        not lease.get("released")
-
-
 def lease_is_dead(lease, now=None):
     """A running trial may be taken over when its lease was released (the sweep stopped), its
     holder on this machine is gone, or (another machine) it was not renewed in time."""

@@ -27,8 +27,11 @@ LABELS = {
     "tuned-ppp": "rrl_memory_tuned+PPP (ours)", "memory-ppp": "rrl_memory+PPP (ours)",
     "dwa": "DWA", "dwa-ppp": "DWA+PPP", "straight": "straight (ours)",
     "straight-ppp": "straight+PPP (ours)",
+    "ttc-ppp": "general_ttc+PPP (ours)",
+    "curve7-ppp": "general on 7 layouts+PPP (ours)", "curve51-ppp": "general on 51 layouts+PPP (ours)",
+    "curve2007-ppp": "general on 2,007 layouts+PPP (ours)",
 }
-ORDER = ["general-ppp", "general", "tuned-ppp", "memory-ppp", "dwa-ppp", "dwa", "straight-ppp",
+ORDER = ["general-ppp", "general", "ttc-ppp", "curve7-ppp", "curve51-ppp", "curve2007-ppp", "tuned-ppp", "memory-ppp", "dwa-ppp", "dwa", "straight-ppp",
          "straight"]
 PAPER = {"dwa": "dwa", "dwa-ppp": "dwa-ppp"}  # rows of table1.json with the paper's values
 

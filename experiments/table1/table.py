@@ -36,8 +36,11 @@ PAPER = {
 }
 METRICS = ("coop_sr", "uncoop_sr", "sr", "ts", "psv", "co", "to")
 HEADS = ("CoOp SR", "UnCoOp SR", "SR", "TS", "PSV", "CO", "TO")
-# Two-sided 97.5 % quantiles of Student's t by degrees of freedom.
-T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
+# Two-sided 97.5 % quantiles of Student's t by degrees of freedom. Between two listed degrees
+# the lower one's (wider) value is used, and 1.980 (df 120) beyond: never the normal's 1.96.
+T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
+        10: 2.228, 11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110,
+        18: 2.101, 19: 2.093, 20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
 
 
 # The paper's claims, as differences between rows (first minus second), and the training run
@@ -85,11 +88,14 @@ def mean_interval(values):
     if n < 2:
         return m, None
     sd = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
-    return m, T975.get(n - 1, 1.96) * sd / math.sqrt(n)
+    return m, t975(n - 1) * sd / math.sqrt(n)
 
 
 def t975(df):
-    return T975.get(int(df), 1.96) if df >= 1 else T975[1]
+    """The quantile for (possibly fractional, Welch) df: the largest listed df <= df."""
+    if df < 1:
+        return T975[1]
+    return T975[max(k for k in T975 if k <= df)]
 
 
 def difference(a, b, paired):

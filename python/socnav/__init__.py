@@ -56,13 +56,29 @@ def load_map(spec, maps_dir=None):
     return _core.load_map(str(spec), "" if maps_dir is None else str(maps_dir))
 
 
-def evaluate(config=None, local="dwa", global_="ppp", out=None, force=False, overrides=None,
+def _config_names_sac(config, items):
+    """Whether the run's local planner, from the file or an override, is a sac policy: those need
+    the extension that loads torch."""
+    if any(i.startswith("eval.local=") and "sac" in i for i in items):
+        return True
+    if config is None:
+        return False
+    try:
+        with open(config) as f:
+            return any(line.strip().startswith("local:") and "sac" in line for line in f)
+    except OSError:
+        return False  # the engine reports the missing file
+
+
+def evaluate(config=None, local=None, global_=None, out=None, force=False, overrides=None,
              **kwargs):
-    """`socnav eval <config> --local <local> --global <global_>` in-process; returns
-    summary.json's content. Overrides as keyword arguments ("a__b" for "a.b", or
+    """`socnav eval <config> [--local <local>] [--global <global_>]` in-process; returns
+    summary.json's content. As on the command line, local and global_ left at None keep the
+    config file's eval.local and global.planner (the built-in defaults without a file). Overrides as keyword arguments ("a__b" for "a.b", or
     **{"eval.episodes": 2}) or as `overrides`. `out`: keep the outputs (episodes.csv, ...) there;
     None evaluates in a temporary folder. sac:/sac-sample: planners load torch."""
     items = override_list(overrides) + override_list(kwargs)
-    module = learner_module() if "sac" in str(local) else _core
-    return module.evaluate("" if config is None else str(config), str(local), str(global_),
+    module = learner_module() if "sac" in str(local) or _config_names_sac(config, items) else _core
+    return module.evaluate("" if config is None else str(config),
+                           "" if local is None else str(local), "" if global_ is None else str(global_),
                            items, "" if out is None else str(out), bool(force))

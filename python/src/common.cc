@@ -27,11 +27,10 @@ void DefineCommon(pyb::module_& m) {
       std::rethrow_exception(p);
     } catch (const ConfigError& e) {
       raise("ConfigError", e);
+    } catch (const MissingFileError& e) {
+      raise("MissingFileError", e);
     } catch (const InputError& e) {
-      // InputError has no subtype for a missing file; its messages say "no such ..." then.
-      raise(std::string(e.what()).find("no such") != std::string::npos ? "MissingFileError"
-                                                                       : "InputError",
-            e);
+      raise("InputError", e);
     } catch (const UsageError& e) {
       raise("UsageError", e);
     } catch (const Error& e) {
@@ -52,7 +51,8 @@ bool HasAny(const YAML::Node& root, std::initializer_list<const char*> keys) {
 }
 
 YAML::Node LoadRoot(const std::string& path, const std::vector<std::string>& overrides) {
-  if (!path.empty() && !fs::is_regular_file(path)) throw InputError(path, "no such config file");
+  if (!path.empty() && !fs::is_regular_file(path))
+    throw MissingFileError(path, "no such config file");
   YAML::Node root = LoadYamlTree(path, overrides);
   if (!root.IsDefined() || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) throw ConfigError("config: the top level must be a map of sections");

@@ -12,8 +12,8 @@ namespace socnav::py {
 
 // What both modules define: the translation of socnav::ConfigError, InputError, UsageError
 // and Error into socnav.ConfigError, socnav.InputError (socnav.MissingFileError, also a
-// FileNotFoundError, for "no such ..."), socnav.UsageError and socnav.Error, with the message
-// the CLI prints after "socnav: error: "; and m.evaluate (Evaluate below).
+// FileNotFoundError, for the C++ MissingFileError), socnav.UsageError and socnav.Error, with the
+// message the CLI prints after "socnav: error: "; and m.evaluate (Evaluate below).
 void DefineCommon(pybind11::module_& m);
 
 // The world sections of a config file ("" = the defaults) with `key.sub=value` overrides. A

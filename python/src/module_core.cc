@@ -57,6 +57,10 @@ struct FinalInfo {
         seed(n),
         index(n),
         scene(pyb::module_::import("numpy").attr("full")(n, "", pyb::arg("dtype") = "O")) {
+    const SocialMetrics none;
+    ForEachSocialMetric(none, [&](const char* name, double) {
+      social.emplace_back(name, pyb::array_t<double>(n));
+    });
     Clear();
   }
   void Clear() {
@@ -65,6 +69,7 @@ struct FinalInfo {
              &wall_contacts, &random_actions, &clamped_actions, &peds, &env, &path_length_m,
              &geodesic_m, &min_ped_dist_m, &seed, &index})
       std::memset(a->mutable_data(), 0, size_t(a->nbytes()));
+    for (auto& [name, a] : social) std::memset(a.mutable_data(), 0, size_t(a.nbytes()));
     for (ssize_t i = 0; i < scene.size(); ++i) Scene(i, pyb::str(""));
   }
   void Scene(ssize_t i, const pyb::object& name) {
@@ -93,6 +98,9 @@ struct FinalInfo {
     min_ped_dist_m.mutable_at(e) = r.num_peds > 0 ? r.min_ped_dist_m : -1.0;
     seed.mutable_at(e) = r.seed;
     index.mutable_at(e) = r.index;
+    size_t k = 0;
+    ForEachSocialMetric(r.social,
+                        [&](const char*, double v) { social[k++].second.mutable_at(e) = v; });
     Scene(e, scene_name);
   }
   // {"success": ..., "_success": mask, ...}; copies when `copy`.
@@ -121,6 +129,7 @@ struct FinalInfo {
     put("path_length_m", path_length_m);
     put("geodesic_m", geodesic_m);
     put("min_ped_dist_m", min_ped_dist_m);
+    for (const auto& [name, a] : social) put(name.c_str(), a);
     return d;
   }
   pyb::array_t<bool> mask, success, collision, timeout, broken, coop;
@@ -128,6 +137,8 @@ struct FinalInfo {
   pyb::array_t<double> path_length_m, geodesic_m, min_ped_dist_m;
   pyb::array_t<uint64_t> seed, index;
   pyb::array scene;
+  // The guidelines' metrics (envs/social_metrics.h), in episodes.csv's order.
+  std::vector<std::pair<std::string, pyb::array_t<double>>> social;
 };
 
 class PyBatchEnv {

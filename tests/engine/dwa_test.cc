@@ -293,10 +293,20 @@ TEST(Dwa, DeterministicAndIndependentOfThreadCount) {
   EXPECT_GT(turning, 20);  // the trace is not trivial
 }
 
+// The factory's "dwa" is the DwaPlanner itself: the same actions over an episode's first steps.
 TEST(Dwa, LocalPolicyFactory) {
-  const WorldConfig c = RolloutConfig(0, 1);
+  const WorldConfig c = RolloutConfig(4, 1);
   const auto policy = MakeLocalPolicy("dwa", c, DwaConfig{}, 1);
   EXPECT_EQ(policy->name(), "dwa");
+  BatchEnv env(c, 6, kMaps);
+  env.Reset();
+  std::vector<float> trace;
+  for (int t = 0; t < 80; ++t) {
+    policy->Act(env, t);
+    trace.insert(trace.end(), env.actions(), env.actions() + 2 * env.num_envs());
+    env.Step();
+  }
+  EXPECT_EQ(trace, ActionTrace(1, 80));
 }
 
 // Every name that contains "dwa" reads the run's `dwa:` section, the recoveries around it too.

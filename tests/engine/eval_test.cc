@@ -67,7 +67,11 @@ TEST(EvalEpisodes, KeysDependOnSceneCountAndIndexOnly) {
     EXPECT_EQ(list[i].key.index, list2[i].key.index);
     EXPECT_EQ(list[i].key.seed, list2[i].key.seed);
   }
-  EXPECT_EQ(EvalEpisodeIndex("Rs", 3, 7), EvalEpisodeIndex("Rs", 3, 7));
+  // The index depends on the scene, the count and the episode number, each on its own.
+  const uint64_t base = EvalEpisodeIndex("Rs", 3, 7);
+  EXPECT_NE(base, EvalEpisodeIndex("Rs", 3, 8));
+  EXPECT_NE(base, EvalEpisodeIndex("Rs", 4, 7));
+  EXPECT_NE(base, EvalEpisodeIndex("Merom_1", 3, 7));
   EXPECT_LT(EvalEpisodeIndex("Beechwood_1", 10, 49), uint64_t(1) << 63);
 }
 

@@ -107,7 +107,6 @@ TEST_F(TrainTest, ShortRunWritesConfigMetricsAndCheckpoints) {
   EXPECT_EQ(state["env_steps"].get<int64_t>(), 800);
   EXPECT_TRUE(fs::exists(dir / "checkpoints" / "ckpt-000000000400"));
   EXPECT_TRUE(fs::exists(dir / "checkpoints" / "best.ckpt"));
-  EXPECT_GE(first_->best_val_sr, 0.0);
   EXPECT_TRUE(fs::exists(dir / "val" / "ckpt-000000000400" / "summary.json"));
   // validation.jsonl: the straight baseline once, then one line per validation.
   std::ifstream in(dir / "validation.jsonl");
@@ -115,8 +114,12 @@ TEST_F(TrainTest, ShortRunWritesConfigMetricsAndCheckpoints) {
   for (std::string line; std::getline(in, line);) val.push_back(nlohmann::json::parse(line));
   ASSERT_EQ(val.size(), 3u);
   EXPECT_EQ(val[0]["baseline"], "straight");
-  EXPECT_GE(val[0]["sr"].get<double>(), 0.0);
-  EXPECT_TRUE(fs::exists(dir / "val" / "baseline-straight" / "summary.json"));
+  // The baseline line is its evaluation's SR; the best SR is the best validation line's.
+  const auto baseline =
+      nlohmann::json::parse(ReadFile(dir / "val" / "baseline-straight" / "summary.json"));
+  EXPECT_EQ(val[0]["sr"].get<double>(), baseline["pooled"]["sr"].get<double>());
+  EXPECT_NEAR(first_->best_val_sr, std::max(val[1]["sr"].get<double>(), val[2]["sr"].get<double>()),
+              1e-3);
   EXPECT_EQ(val[1]["env_steps"].get<int64_t>(), 400);
   EXPECT_EQ(val[2]["env_steps"].get<int64_t>(), 800);
   EXPECT_GE(val[2]["wall_s"].get<double>(), val[1]["wall_s"].get<double>());

@@ -1,13 +1,21 @@
 # The Python module's tests (pytest through Debian's interpreter), one CTest test per file so
 # that `ctest -j` runs them side by side. test_policy.py trains a checkpoint with `socnav train`
 # and is labelled integration; the others are unit tests.
+# scripts/setup.sh installs everything they need: when something is missing the suite gets one
+# test that fails saying what, rather than fewer tests that pass.
+function(socnav_python_tests_unavailable why)
+  message(WARNING "socnav Python tests cannot run: ${why}")
+  add_test(NAME python_tests_unavailable
+           COMMAND sh -c "echo 'socnav Python tests cannot run: ${why} (run scripts/setup.sh)' >&2; exit 1")
+endfunction()
 if(NOT TARGET socnav_py_core)
+  socnav_python_tests_unavailable("the module was not built (needs python3-dev and pybind11-dev)")
   return()
 endif()
 execute_process(COMMAND ${SOCNAV_PY_EXECUTABLE} -c "import pytest, numpy"
                 RESULT_VARIABLE pytest_missing OUTPUT_QUIET ERROR_QUIET)
 if(pytest_missing)
-  message(STATUS "socnav Python tests: skipped (needs python3-pytest and python3-numpy)")
+  socnav_python_tests_unavailable("needs python3-pytest and python3-numpy")
   return()
 endif()
 

@@ -156,9 +156,11 @@ def test_observations_are_read_only_views_and_copy_gives_copies():
 def test_views_outlive_close():
     env = make(2)
     obs, _ = env.reset(seed=0)
+    before = obs["local_map"].copy()
+    assert before.any()  # the robot sees something of the map after a reset
     env.close()
     assert env.closed
-    assert obs["local_map"].sum() >= 0  # still readable, the engine buffer is kept alive
+    assert np.array_equal(obs["local_map"], before)  # the engine buffer is kept alive
     with pytest.raises(socnav.UsageError, match="closed"):
         env.step(np.zeros((2, 2), np.float32))
 

@@ -18,7 +18,8 @@ PASSWORD = "s3cret-Pw-417"
 def pg_bin():
     found = sorted(glob.glob("/usr/lib/postgresql/*/bin/pg_ctl"))
     if not found:
-        pytest.skip("PostgreSQL is not installed (scripts/setup.sh installs postgresql)")
+        # scripts/setup.sh installs it: a missing server is a broken set-up, not a skip.
+        pytest.fail("PostgreSQL is not installed (scripts/setup.sh installs postgresql)")
     return os.path.dirname(found[-1])
 
 
