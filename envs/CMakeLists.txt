@@ -16,6 +16,7 @@ add_library(socnav_envs
   rewards.cc
   crowd.cc
   social_metrics.cc
+  sfm.cc
   batch_env.cc
   observation.cc
 )

@@ -18,6 +18,7 @@ namespace {
 // Stream purposes under an episode key (see core/rng.h).
 constexpr uint64_t kScheduleStream = 0x5c4e;
 constexpr uint64_t kCrowdStream = 0xc0d;
+constexpr uint64_t kCrowdModelStream = 0x5f3;  // crowd.model mix: which pedestrians use SFM
 
 double Dist(double ax, double ay, double bx, double by) { return std::hypot(ax - bx, ay - by); }
 
@@ -36,7 +37,9 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
       num_envs_(num_envs),
       capacity_(std::max(config.crowd.peds_max, config.crowd.peds_min) + 1),
       crowd_(num_envs, capacity_),
-      paths_(num_envs, capacity_) {
+      paths_(num_envs, capacity_),
+      ped_sfm_(size_t(num_envs) * size_t(capacity_), 0),
+      sfm_factors_(SfmPresetFactors(config.sfm.preset)) {
   peds_max_ = config.crowd.peds_max;
   if (num_envs < 1)
     throw ConfigError("BatchEnv: num_envs must be at least 1, got " + std::to_string(num_envs));
@@ -195,6 +198,13 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   crowd_.obstacle_set[env] = key.scene;
   SpawnCrowd(map, *walk_maps_[key.scene], config_.crowd, config_.orca, env, key.num_peds,
              key.cooperative, spec.start_x, spec.start_y, s.rng, planner, crowd_, paths_);
+  // Who moves each pedestrian; `mix` draws from a stream of its own, so the crowd's stream (and
+  // with it every ORCA episode) stays what it is.
+  Rng model_rng(key.seed, key.index, kCrowdModelStream);
+  for (int i = 0; i < capacity_; ++i)
+    ped_sfm_[size_t(crowd_.Slot(env, i))] =
+        i > 0 && (config_.crowd.model == "sfm" ||
+                  (config_.crowd.model == "mix" && model_rng.Uniform(0, 1) < 0.5));
   s.record = EpisodeRecord{};
   s.record.cooperative = key.cooperative;
   s.record.num_peds = key.num_peds;
@@ -371,8 +381,12 @@ void BatchEnv::StepEnv(int env, int thread) {
   crowd_.vx[rslot] = float((robot.x - px0) / config_.robot.dt_s);
   crowd_.vy[rslot] = float((robot.y - py0) / config_.robot.dt_s);
   SetPreferredVelocities(config_.orca, env, crowd_, paths_);
-  OrcaComputeVelocities(config_.orca, obstacles_, crowd_, env, env + 1,
-                        workspace_->scratch(thread));
+  if (config_.crowd.model != "sfm")
+    OrcaComputeVelocities(config_.orca, obstacles_, crowd_, env, env + 1,
+                          workspace_->scratch(thread));
+  if (config_.crowd.model != "orca")  // overwrites the new velocities of its pedestrians
+    SfmComputeVelocities(config_.sfm, sfm_factors_, config_.orca, obstacles_, crowd_, env,
+                         &ped_sfm_[size_t(crowd_.Slot(env, 0))]);
   OrcaCommit(config_.orca, obstacles_, crowd_, env, env + 1);
   UpdatePedestrians(*walk_maps_[s.scene], config_.crowd, config_.orca, env, s.rng,
                     planners_[thread], crowd_, paths_);

@@ -30,6 +30,7 @@
 #include "envs/rewards.h"
 #include "envs/robot.h"
 #include "envs/sensor.h"
+#include "envs/sfm.h"
 #include "envs/social_metrics.h"
 
 namespace socnav {
@@ -56,6 +57,7 @@ struct WorldConfig : SocnavConfig {
   EnvConfig env;
   CrowdConfig crowd;
   OrcaConfig orca;
+  SfmConfig sfm;  // crowd.model sfm or mix
   SensorConfig sensor;
   RewardConfig reward;
   template <class V>
@@ -64,6 +66,7 @@ struct WorldConfig : SocnavConfig {
     v.Field("env", env);
     v.Field("crowd", crowd);
     v.Field("orca", orca);
+    v.Field("sfm", sfm);
     v.Field("sensor", sensor);
     v.Field("reward", reward);
   }
@@ -169,6 +172,8 @@ class BatchEnv {
 
   // Read-only views for planners, renderers and tests.
   const CrowdState& crowd() const { return crowd_; }
+  // Whether the social force model moves crowd slot k (CrowdState::Slot), else ORCA.
+  bool ped_uses_sfm(int slot) const { return ped_sfm_[size_t(slot)] != 0; }
   const RobotState& robot(int env) const { return robots_[env]; }
   // Centre distance from env's robot to its nearest active pedestrian, seen or not (1e9: none).
   double NearestPedestrianDistance(int env) const;
@@ -241,6 +246,8 @@ class BatchEnv {
   std::unique_ptr<Sensor> sensor_;
   CrowdState crowd_;
   PedPaths paths_;
+  std::vector<uint8_t> ped_sfm_;  // per crowd slot: 1 where the social force model moves it
+  SfmFactors sfm_factors_;        // sfm.preset's
   std::unique_ptr<OrcaWorkspace> workspace_;
   std::vector<AStarPlanner> planners_;  // one per thread
   std::vector<RobotState> robots_;

@@ -25,7 +25,11 @@ namespace socnav {
 struct CrowdConfig {
   int peds_min = 1;  // training: uniform per episode in [peds_min, peds_max]
   int peds_max = 5;
-  std::string mode = "coop";        // coop | uncoop | mixed (50 % per episode)
+  std::string mode = "coop";  // coop | uncoop | mixed (50 % per episode)
+  // Who moves the pedestrians (not in the protocol, which has ORCA): orca; sfm, the social force
+  // model of envs/sfm.h (the `sfm:` section); mix, each pedestrian drawing one at spawn (half
+  // each).
+  std::string model = "orca";
   double goal_radius_m = 0.3;       // a path waypoint counts as reached within this distance
   int stuck_steps = 20;             // steps without progress before a new goal
   double stuck_fraction = 0.1;      // "no progress": under this * pref_speed on average over them
@@ -39,6 +43,7 @@ struct CrowdConfig {
     v.Field("peds_min", peds_min, Range{0, 62});
     v.Field("peds_max", peds_max, Range{0, 62});
     v.Field("mode", mode, OneOf{{"coop", "uncoop", "mixed"}});
+    v.Field("model", model, OneOf{{"orca", "sfm", "mix"}});
     v.Field("goal_radius_m", goal_radius_m, Range{0.0, 10.0});
     v.Field("stuck_steps", stuck_steps, Range{1, 1e6});
     v.Field("stuck_fraction", stuck_fraction, Range{0.0, 1.0});

@@ -137,6 +137,20 @@ TEST(EvalCli, TrajectoriesAndRenderEpisode) {
   EXPECT_NE(bad.output.find("no such episode"), std::string::npos) << bad.output;
 }
 
+// A bad crowd model, SFM preset or relaxation time: one line and exit 2 (issue 30).
+TEST(EvalCli, BadCrowdModelConfigExitsTwo) {
+  const fs::path dir = testing::TempDir("eval_cli_sfm_bad");
+  for (const char* bad : {"crowd.model=boids", "sfm.preset=helbing", "sfm.tau_s=-0.5"}) {
+    const auto r = RunCommand(Small(dir / "x", 1) + " --local straight " + bad);
+    EXPECT_EQ(r.status, 2) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find(std::string(bad).substr(0, std::string(bad).find('='))),
+              std::string::npos)
+        << r.output;
+  }
+  const auto ok = RunCommand(Small(dir / "ok", 1) + " --local straight crowd.model=mix --quiet");
+  EXPECT_EQ(ok.status, 0) << ok.output;
+}
+
 // One file per animation, GIF or MP4, and every failed episode of a run into a folder.
 TEST(EvalCli, RenderEpisodeAnimations) {
   const fs::path dir = testing::TempDir("eval_cli_anim");

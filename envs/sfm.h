@@ -1,0 +1,79 @@
+#pragma once
+// The social force model for pedestrians (crowd.model: sfm), beside ORCA (envs/orca.h):
+// Helbing & Molnár (1995) with the pedestrian interaction of Moussaïd, Helbing et al. (2009).
+// Per pedestrian i, with everything in SI units:
+//
+//   desired   f_d = k_d (v_pref - v) / tau   (relaxation to the preferred velocity: toward the
+//             pedestrian's path waypoint at orca.pref_speed, as ORCA's pedestrians are given)
+//   social    for each other agent j (the robot too, when it is an active agent: cooperative
+//             mode), with e = (p_i - p_j) / d pointing away from j, D = lambda (v_j - v_i) + e,
+//             t = D / |D|, theta the signed angle from e to t in (-pi, pi], B = gamma |D|:
+//             f_s += A [exp(-d/B - (n' B theta)^2) t - sign(theta) exp(-d/B - (n B theta)^2) left(t)]
+//   obstacle  for each wall segment within the obstacle index's reach (ORCA's segments), with
+//             q the segment's point nearest p_i and d = |p_i - q| - radius:
+//             f_o += k_o exp(-d / sigma_o) (p_i - q) / |p_i - q|
+//
+// then v += (f_d + f_s + f_o) dt, |v| capped at orca.max_speed, p += v dt. A move whose end
+// would lie in a non-free cell is not taken (the velocity along it is dropped), so no
+// pedestrian ever enters a wall cell.
+//
+// The constants the public implementations disagree on come as named presets (SfmConfig);
+// the Moussaïd terms (lambda 2.0, gamma 0.35, n 2, n' 3) and tau 0.5 s are common to all.
+#include <string>
+
+#include "core/config.h"
+#include "envs/obstacles.h"
+#include "envs/orca.h"
+
+namespace socnav {
+
+struct SfmConfig {
+  // pedsim:        libpedsim (C. Gloor's pedsim library): social 2.1, obstacle sigma 0.8,
+  //                obstacle factor 10, desired factor 1.
+  // lightsfm:      lightsfm (Service Robotics Lab, Univ. Pablo de Olavide; also HuNavSim):
+  //                social 2.1, obstacle sigma 0.2, obstacle factor 10, desired factor 2.
+  // pysocialforce: PySocialForce (Y. Gao; pedsim_simulator's social factor): social 5.1,
+  //                obstacle sigma 0.2, obstacle factor 10, desired factor 1.
+  std::string preset = "pysocialforce";
+  double tau_s = 0.5;
+  double lambda = 2.0;
+  double gamma = 0.35;
+  double n = 2.0;
+  double n_prime = 3.0;
+  double neighbor_dist_m = 5.0;  // other agents farther than this exert nothing
+  template <class V>
+  void Visit(V& v) {
+    v.Field("preset", preset, OneOf{{"pedsim", "lightsfm", "pysocialforce"}});
+    v.Field("tau_s", tau_s, Range{0.01, 100.0});
+    v.Field("lambda", lambda, Range{0.0, 100.0});
+    v.Field("gamma", gamma, Range{1e-3, 100.0});
+    v.Field("n", n, Range{0.0, 100.0});
+    v.Field("n_prime", n_prime, Range{0.0, 100.0});
+    v.Field("neighbor_dist_m", neighbor_dist_m, Range{0.0, 100.0});
+  }
+};
+
+// The preset's factors.
+struct SfmFactors {
+  double desired = 1.0, social = 5.1, obstacle = 10.0, obstacle_sigma_m = 0.2;
+};
+SfmFactors SfmPresetFactors(const std::string& preset);  // ConfigError for an unknown one
+
+struct Vec2 {
+  double x = 0, y = 0;
+};
+
+// The forces of the model, one term at a time (for tests against hand-computed values).
+Vec2 SfmDesiredForce(const SfmConfig& c, const SfmFactors& f, Vec2 v, Vec2 v_pref);
+Vec2 SfmSocialForce(const SfmConfig& c, const SfmFactors& f, Vec2 pi, Vec2 vi, Vec2 pj, Vec2 vj);
+// From one segment a-b on an agent of `radius` at p.
+Vec2 SfmObstacleForce(const SfmFactors& f, Vec2 p, double radius, Vec2 a, Vec2 b);
+
+// new_vx/new_vy of the pedestrians of `env` that `use_sfm` selects (slot i: use_sfm[i] != 0;
+// nullptr: all), from the current state; ORCA (OrcaComputeVelocities) computes the others.
+// A move into a blocked cell of the env's obstacle set is dropped.
+void SfmComputeVelocities(const SfmConfig& config, const SfmFactors& factors, const OrcaConfig& orca,
+                          const ObstacleSetTable& table, CrowdState& state, int env,
+                          const uint8_t* use_sfm);
+
+}  // namespace socnav
