@@ -6,10 +6,7 @@
 #include "core/error.h"
 
 namespace socnav {
-namespace {
-
-
-}  // namespace
+namespace {}  // namespace
 
 SfmFactors SfmPresetFactors(const std::string& preset) {
   if (preset == "pedsim") return {1.0, 2.1, 10.0, 0.8};
@@ -59,9 +56,12 @@ void SfmComputeVelocities(const SfmConfig& config, const SfmFactors& f, const Or
                           const ObstacleSetTable& table, CrowdState& state, int env,
                           const uint8_t* use_sfm) {
   const ObstacleSet* set = table.Get(state.obstacle_set[env]);
-  const double dt = orca.dt, vmax = orca.max_speed, reach2 = config.neighbor_dist_m * config.neighbor_dist_m;
+  const double dt = orca.dt, vmax = orca.max_speed,
+               reach2 = config.neighbor_dist_m * config.neighbor_dist_m;
   const int cap = state.capacity();
-  for (int i = 1; i < cap; ++i) {
+  // Every active agent that is not driven from outside (BatchEnv's robot, slot 0, is external
+  // or inactive).
+  for (int i = 0; i < cap; ++i) {
     const int s = state.Slot(env, i);
     if (!state.active[s] || state.external[s] || (use_sfm && !use_sfm[i])) continue;
     const Vec2 p{state.px[s], state.py[s]}, v{state.vx[s], state.vy[s]};
@@ -72,8 +72,8 @@ void SfmComputeVelocities(const SfmConfig& config, const SfmFactors& f, const Or
       if (j == i || !state.active[o]) continue;
       const double dx = state.px[o] - p.x, dy = state.py[o] - p.y;
       if (dx * dx + dy * dy > reach2) continue;
-      const Vec2 fs = SfmSocialForce(config, f, p, v, {state.px[o], state.py[o]},
-                                     {state.vx[o], state.vy[o]});
+      const Vec2 fs =
+          SfmSocialForce(config, f, p, v, {state.px[o], state.py[o]}, {state.vx[o], state.vy[o]});
       force.x += fs.x, force.y += fs.y;
     }
     // Walls: the segments the obstacle index lists near p (every segment outside the index).

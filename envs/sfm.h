@@ -8,7 +8,8 @@
 //   social    for each other agent j (the robot too, when it is an active agent: cooperative
 //             mode), with e = (p_i - p_j) / d pointing away from j, D = lambda (v_j - v_i) + e,
 //             t = D / |D|, theta the signed angle from e to t in (-pi, pi], B = gamma |D|:
-//             f_s += A [exp(-d/B - (n' B theta)^2) t - sign(theta) exp(-d/B - (n B theta)^2) left(t)]
+//             f_s += A [exp(-d/B - (n' B theta)^2) t - sign(theta) exp(-d/B - (n B theta)^2)
+//             left(t)]
 //   obstacle  for each wall segment within the obstacle index's reach (ORCA's segments), with
 //             q the segment's point nearest p_i and d = |p_i - q| - radius:
 //             f_o += k_o exp(-d / sigma_o) (p_i - q) / |p_i - q|
@@ -72,8 +73,8 @@ Vec2 SfmObstacleForce(const SfmFactors& f, Vec2 p, double radius, Vec2 a, Vec2 b
 // new_vx/new_vy of the pedestrians of `env` that `use_sfm` selects (slot i: use_sfm[i] != 0;
 // nullptr: all), from the current state; ORCA (OrcaComputeVelocities) computes the others.
 // A move into a blocked cell of the env's obstacle set is dropped.
-void SfmComputeVelocities(const SfmConfig& config, const SfmFactors& factors, const OrcaConfig& orca,
-                          const ObstacleSetTable& table, CrowdState& state, int env,
-                          const uint8_t* use_sfm);
+void SfmComputeVelocities(const SfmConfig& config, const SfmFactors& factors,
+                          const OrcaConfig& orca, const ObstacleSetTable& table, CrowdState& state,
+                          int env, const uint8_t* use_sfm);
 
 }  // namespace socnav

@@ -1,5 +1,7 @@
-// `socnav crowd <scenario.json> --steps N --out traj.csv`: a standalone ORCA crowd run, the same
-// scenario format as an RVO2 test harness would take, for comparing trajectories with RVO2.
+// `socnav crowd <scenario.json> --steps N --out traj.csv [--model orca|sfm] [--sfm-preset P]`:
+// a standalone crowd run, the same scenario format as an RVO2 test harness would take, for
+// comparing trajectories with RVO2; `--model sfm` moves the agents by the social force model
+// (envs/sfm.h) instead, with the scenario's radius, speeds and time step.
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -11,6 +13,7 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "envs/orca.h"
+#include "envs/sfm.h"
 
 namespace socnav::cli {
 namespace {
@@ -130,7 +133,11 @@ Scenario LoadScenario(const std::string& path) {
   return s;
 }
 
-int RunCrowd(const std::string& scenario_path, int steps, const std::string& out_path) {
+int RunCrowd(const std::string& scenario_path, int steps, const std::string& out_path,
+             const std::string& model, const std::string& sfm_preset) {
+  SfmConfig sfm;
+  sfm.preset = sfm_preset;
+  const SfmFactors factors = SfmPresetFactors(sfm.preset);
   const Scenario s = LoadScenario(scenario_path);
   const OrcaConfig& c = s.config;
   const int n = int(s.agents.size());
@@ -159,7 +166,12 @@ int RunCrowd(const std::string& scenario_path, int steps, const std::string& out
       crowd.pref_vx[i] = dx;
       crowd.pref_vy[i] = dy;
     }
-    OrcaStep(c, table, crowd, workspace);
+    if (model == "sfm") {
+      SfmComputeVelocities(sfm, factors, c, table, crowd, 0, nullptr);
+      OrcaCommit(c, table, crowd, 0, 1);
+    } else {
+      OrcaStep(c, table, crowd, workspace);
+    }
     for (int i = 0; i < n; ++i) {
       std::snprintf(line, sizeof line, "%d,%d,%.9g,%.9g,%.9g,%.9g\n", step, i, crowd.px[i],
                     crowd.py[i], crowd.vx[i], crowd.vy[i]);
@@ -167,8 +179,8 @@ int RunCrowd(const std::string& scenario_path, int steps, const std::string& out
     }
   }
   WriteFileAtomic(out_path, csv);
-  std::printf("crowd: %d agents, %zu obstacles, %d steps -> %s\n", n, s.obstacles.size(), steps,
-              out_path.c_str());
+  std::printf("crowd: %d agents, %zu obstacles, %d steps (%s) -> %s\n", n, s.obstacles.size(),
+              steps, model == "sfm" ? ("sfm, " + sfm.preset).c_str() : "orca", out_path.c_str());
   return 0;
 }
 
@@ -176,19 +188,27 @@ int RunCrowd(const std::string& scenario_path, int steps, const std::string& out
 
 void AddCrowdCommand(CLI::App& root, Runner* run) {
   struct Args {
-    std::string scenario, out;
+    std::string scenario, out, model = "orca", sfm_preset = "pysocialforce";
     int steps = 0;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd =
-      root.add_subcommand("crowd", "run an ORCA crowd scenario (JSON) and write its trajectories");
+  CLI::App* cmd = root.add_subcommand(
+      "crowd", "run a crowd scenario (JSON; ORCA or SFM) and write its trajectories");
   cmd->add_option("scenario", args->scenario, "scenario JSON")->required();
   cmd->add_option("--steps", args->steps, "number of steps")
       ->required()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", args->out, "output CSV: step,agent,x,y,vx,vy")->required();
-  cmd->callback(
-      [run, args] { *run = [args] { return RunCrowd(args->scenario, args->steps, args->out); }; });
+  cmd->add_option("--model", args->model, "orca (default) or sfm, the social force model")
+      ->check(CLI::IsMember({"orca", "sfm"}));
+  cmd->add_option("--sfm-preset", args->sfm_preset,
+                  "with --model sfm: pedsim, lightsfm or pysocialforce (default)")
+      ->check(CLI::IsMember({"pedsim", "lightsfm", "pysocialforce"}));
+  cmd->callback([run, args] {
+    *run = [args] {
+      return RunCrowd(args->scenario, args->steps, args->out, args->model, args->sfm_preset);
+    };
+  });
 }
 
 }  // namespace socnav::cli

@@ -115,3 +115,44 @@ TEST(CrowdCli, MalformedScenariosAreErrors) {
 
 }  // namespace
 }  // namespace socnav
+
+namespace socnav {
+namespace {
+
+// --model sfm: the same scenario moved by the social force model; two agents head-on (0.05 m
+// off a common line) pass each other and reach the other's side.
+TEST(CrowdCli, SocialForceModelScenario) {
+  const auto dir = testing::TempDir("crowd_sfm");
+  const std::string scenario = WriteScenario(dir, "headon.json", R"({
+  "time_step": 0.1, "pref_speed": 0.5,
+  "defaults": {"neighbor_dist": 5, "max_neighbors": 10, "time_horizon": 2,
+               "time_horizon_obst": 2, "radius": 0.5, "max_speed": 0.5},
+  "agents": [{"position": [-4, 0], "goal": [4, 0]}, {"position": [4, 0.05], "goal": [-4, 0.05]}]
+})");
+  const auto out = dir / "sfm.csv";
+  const auto r =
+      testing::RunCommand(std::string(SOCNAV_BINARY) + " crowd " + scenario +
+                          " --steps 250 --model sfm --sfm-preset lightsfm --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("sfm, lightsfm"), std::string::npos) << r.output;
+  std::ifstream in(out);
+  std::string line;
+  std::getline(in, line);
+  double x[2] = {0, 0};
+  while (std::getline(in, line)) {
+    std::istringstream ss(line);
+    char comma;
+    int step, agent;
+    double px;
+    ss >> step >> comma >> agent >> comma >> px;
+    x[agent] = px;
+  }
+  EXPECT_GT(x[0], 3.0);
+  EXPECT_LT(x[1], -3.0);
+  const auto bad = testing::RunCommand(std::string(SOCNAV_BINARY) + " crowd " + scenario +
+                                       " --steps 5 --model boids --out " + out.string());
+  EXPECT_EQ(bad.status, 2) << bad.output;
+}
+
+}  // namespace
+}  // namespace socnav

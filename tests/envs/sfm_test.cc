@@ -73,11 +73,12 @@ TEST(Sfm, TwoAgentsHeadOnPassEachOther) {
     state.pref_vx[state.Slot(0, 2)] = -0.5f;  // toward -x
     SfmComputeVelocities(kConfig, kPy, orca, table, state, 0, nullptr);
     OrcaCommit(orca, table, state, 0, 1);
-    closest = std::min(closest, double(std::hypot(state.px[1] - state.px[2], state.py[1] - state.py[2])));
+    closest =
+        std::min(closest, double(std::hypot(state.px[1] - state.px[2], state.py[1] - state.py[2])));
   }
   EXPECT_GT(state.px[1], 4.0);  // each got past the other's start
   EXPECT_LT(state.px[2], -4.0);
-  EXPECT_GT(closest, 0.3);      // without walking into each other
+  EXPECT_GT(closest, 0.3);                              // without walking into each other
   EXPECT_GT(std::abs(state.py[1] - state.py[2]), 0.3);  // by stepping aside, not through
 }
 
@@ -95,10 +96,10 @@ WorldConfig SfmWorld(const std::string& model, int threads) {
 // Every pedestrian of a long run stays on free cells, on all 15 iGibson maps and Willow Garage.
 TEST(Sfm, NoPedestrianEntersAWallCell) {
   ASSERT_FALSE(testing::IgibsonMapsDir().empty()) << "the iGibson maps are not in ../shared";
-  std::vector<std::string> maps = {"Beechwood_0", "Beechwood_1", "Benevolence_0", "Benevolence_1",
-                                   "Benevolence_2", "Ihlen_0", "Ihlen_1", "Merom_0", "Merom_1",
-                                   "Pomaria_0", "Pomaria_1", "Pomaria_2", "Rs", "Wainscott_0",
-                                   "Wainscott_1"};
+  std::vector<std::string> maps = {
+      "Beechwood_0", "Beechwood_1", "Benevolence_0", "Benevolence_1", "Benevolence_2", "Ihlen_0",
+      "Ihlen_1",     "Merom_0",     "Merom_1",       "Pomaria_0",     "Pomaria_1",     "Pomaria_2",
+      "Rs",          "Wainscott_0", "Wainscott_1"};
   maps.push_back(std::string(SOCNAV_SOURCE_DIR) + "/../shared/maps/ros/willow/willow.yaml");
   for (const char* model : {"sfm", "mix"}) {
     WorldConfig c = SfmWorld(model, 2);
@@ -127,7 +128,8 @@ std::vector<float> Positions(const std::string& model, int threads, int envs) {
   BatchEnv env(SfmWorld(model, threads), envs, {"proc:3:16", "proc:4:18"});
   env.Reset();
   for (int t = 0; t < 200; ++t) {
-    for (int e = 0; e < env.num_envs(); ++e) env.actions()[2 * e] = 0.3f, env.actions()[2 * e + 1] = 0.1f;
+    for (int e = 0; e < env.num_envs(); ++e)
+      env.actions()[2 * e] = 0.3f, env.actions()[2 * e + 1] = 0.1f;
     env.Step();
   }
   std::vector<float> out;
@@ -143,7 +145,7 @@ TEST(Sfm, DeterministicForAnyThreadCountAndBatchSize) {
   for (const char* model : {"sfm", "mix"}) {
     const auto one = Positions(model, 1, 4);
     EXPECT_EQ(one, Positions(model, 2, 4)) << model;
-    EXPECT_EQ(one, Positions(model, 2, 7)) << model;  // env 0 and 1 alike in a larger batch
+    EXPECT_EQ(one, Positions(model, 2, 7)) << model;   // env 0 and 1 alike in a larger batch
     EXPECT_NE(one, Positions("orca", 1, 4)) << model;  // and the model does matter
   }
 }
