@@ -1,5 +1,6 @@
 #include "envs/crowd.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace socnav {
@@ -62,7 +63,9 @@ PedPaths::PedPaths(int num_envs, int capacity_)
       stuck(size_t(num_envs) * capacity_),
       anchor_x(size_t(num_envs) * capacity_),
       anchor_y(size_t(num_envs) * capacity_),
-      goals_assigned(size_t(num_envs) * capacity_) {}
+      goals_assigned(size_t(num_envs) * capacity_),
+      waiter(size_t(num_envs) * capacity_),
+      wait_steps(size_t(num_envs) * capacity_) {}
 
 void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const CrowdConfig& crowd,
                 const OrcaConfig& orca, int env, int num_peds, bool cooperative, double robot_x,
@@ -111,9 +114,16 @@ void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const 
     }
     state.SetAgent(orca, env, i, float(x), float(y));
     paths.goals_assigned[state.Slot(env, i)] = 0;
+    // Drawn only when the feature is on, so the protocol's crowd stream is untouched.
+    paths.waiter[state.Slot(env, i)] = crowd.wait_share > 0 && rng.Uniform(0, 1) < crowd.wait_share;
+    paths.wait_steps[state.Slot(env, i)] = 0;
     AssignGoal(spawn_map, crowd, state.Slot(env, i), rng, planner, state, paths);
   }
-  for (int i = num_peds + 1; i < cap; ++i) paths.wp_count[state.Slot(env, i)] = 0;
+  for (int i = num_peds + 1; i < cap; ++i) {
+    paths.wp_count[state.Slot(env, i)] = 0;
+    paths.waiter[state.Slot(env, i)] = 0;
+    paths.wait_steps[state.Slot(env, i)] = 0;
+  }
 }
 
 void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state,
@@ -144,6 +154,17 @@ void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, con
   for (int i = 1; i < state.capacity(); ++i) {
     const int s = state.Slot(env, i);
     if (!state.active[s]) continue;
+    if (paths.wait_steps[s] > 0) {
+      // Standing at its goal (no waypoint left: SetPreferredVelocities gives it no speed); the
+      // next goal when the time is up, a fresh no-progress window then.
+      if (--paths.wait_steps[s] == 0) {
+        AssignGoal(ped_map, crowd, s, rng, planner, state, paths);
+        paths.stuck[s] = 0;
+        paths.anchor_x[s] = state.px[s];
+        paths.anchor_y[s] = state.py[s];
+      }
+      continue;
+    }
     const float mx = state.px[s] - paths.anchor_x[s], my = state.py[s] - paths.anchor_y[s];
     if (mx * mx + my * my >= progress * progress) {
       // Progress: a new window starts here.
@@ -160,7 +181,14 @@ void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, con
       if (dx * dx + dy * dy > goal_r2) break;
       ++paths.wp_next[s];
     }
-    if (paths.wp_next[s] >= paths.wp_count[s] || paths.stuck[s] >= crowd.stuck_steps)
+    const bool arrived = paths.wp_next[s] >= paths.wp_count[s];
+    if (arrived && paths.waiter[s]) {
+      const double wait_s =
+          rng.Uniform(crowd.wait_min_s, std::max(crowd.wait_min_s, crowd.wait_max_s));
+      paths.wait_steps[s] = std::max(1, int(std::lround(wait_s / orca.dt)));
+      continue;
+    }
+    if (arrived || paths.stuck[s] >= crowd.stuck_steps)
       AssignGoal(ped_map, crowd, s, rng, planner, state, paths);
   }
 }

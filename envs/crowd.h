@@ -38,6 +38,12 @@ struct CrowdConfig {
   double spawn_separation_m = 1.0;       // between pedestrians at spawn (tried, then relaxed)
   double robot_radius_m = 0.5;           // the robot as an ORCA agent (cooperative mode)
   double path_inflation_m = 0.55;        // pedestrians' planning map: ORCA radius + 0.05 m
+  // People who stop (not in the protocol; 0: off): this share of the pedestrians, drawn at
+  // spawn, stands still for a time drawn uniformly in [wait_min_s, wait_max_s] each time it
+  // reaches its goal, before walking to the next.
+  double wait_share = 0.0;
+  double wait_min_s = 2.0;
+  double wait_max_s = 8.0;
   template <class V>
   void Visit(V& v) {
     v.Field("peds_min", peds_min, Range{0, 62});
@@ -52,6 +58,9 @@ struct CrowdConfig {
     v.Field("spawn_separation_m", spawn_separation_m, Range{0.0, 100.0});
     v.Field("robot_radius_m", robot_radius_m, Range{0.0, 10.0});
     v.Field("path_inflation_m", path_inflation_m, Range{0.0, 10.0});
+    v.Field("wait_share", wait_share, Range{0.0, 1.0});
+    v.Field("wait_min_s", wait_min_s, Range{0.0, 600.0});
+    v.Field("wait_max_s", wait_max_s, Range{0.0, 600.0});
   }
 };
 
@@ -67,6 +76,10 @@ struct PedPaths {
   std::vector<float> anchor_x, anchor_y;  // where the current no-progress window began
   // Resets (new goal) over the episode, for logs.
   std::vector<int32_t> goals_assigned;
+  // crowd.wait_share: 1 for a pedestrian that stops at its goals, and the steps it has still to
+  // stand there (0: walking).
+  std::vector<uint8_t> waiter;
+  std::vector<int32_t> wait_steps;
 };
 
 // Places `num_peds` pedestrians on free cells of `ped_map` that lie in the robot's component of

@@ -152,3 +152,49 @@ TEST(Sfm, DeterministicForAnyThreadCountAndBatchSize) {
 
 }  // namespace
 }  // namespace socnav
+
+namespace socnav {
+namespace {
+
+// The longest run of consecutive steps in which the single pedestrian of env 0 moved less than
+// `still_m` a step.
+int LongestStand(double wait_share, const std::string& model, double still_m) {
+  WorldConfig c;
+  c.env.seed = 5;
+  c.crowd.model = model;
+  c.crowd.mode = "uncoop";  // the robot is no agent: nothing but the wait stops the pedestrian
+  c.crowd.peds_min = c.crowd.peds_max = 1;
+  c.crowd.wait_share = wait_share;
+  c.crowd.wait_min_s = c.crowd.wait_max_s = 5.0;
+  c.episode.max_steps = 100000;
+  BatchEnv env(c, 1, {"proc:2:14"});
+  env.Reset();
+  const int k = env.crowd().Slot(0, 1);
+  int run = 0, longest = 0;
+  float x = env.crowd().px[k], y = env.crowd().py[k];
+  for (int t = 0; t < 1500; ++t) {
+    env.actions()[0] = env.actions()[1] = 0;
+    env.Step();
+    const float nx = env.crowd().px[k], ny = env.crowd().py[k];
+    run = std::hypot(nx - x, ny - y) < still_m ? run + 1 : 0;
+    longest = std::max(longest, run);
+    x = nx, y = ny;
+  }
+  return longest;
+}
+
+TEST(WaitingPedestrians, StandAtTheirGoalsForTheDrawnTime) {
+  // ORCA stops at once; the social force model relaxes its speed to 0 over tau (0.5 s) and
+  // walls still push it, so it counts as standing under 0.05 m/s.
+  EXPECT_GE(LongestStand(1.0, "orca", 1e-4), 49);  // 5 s at 0.1 s, less the arrival step
+  EXPECT_LE(LongestStand(1.0, "orca", 1e-4), 51);
+  EXPECT_GE(LongestStand(1.0, "sfm", 0.005), 40);
+  EXPECT_LE(LongestStand(1.0, "sfm", 0.005), 51);
+  // Off (the protocol): no stand that long (a pedestrian held at a corner gets a new goal after
+  // crowd.stuck_steps, 20, so shorter stops remain).
+  EXPECT_LT(LongestStand(0.0, "orca", 1e-4), 25);
+  EXPECT_LT(LongestStand(0.0, "sfm", 0.005), 25);
+}
+
+}  // namespace
+}  // namespace socnav
