@@ -40,7 +40,8 @@ struct CrowdConfig {
   double path_inflation_m = 0.55;        // pedestrians' planning map: ORCA radius + 0.05 m
   // People who stop (not in the protocol; 0: off): this share of the pedestrians, drawn at
   // spawn, stands still for a time drawn uniformly in [wait_min_s, wait_max_s] each time it
-  // reaches its goal, before walking to the next.
+  // reaches its goal, before walking to the next. Under SFM a standing pedestrian still feels
+  // the walls' and others' forces, so one near a wall drifts off it as it stands.
   double wait_share = 0.0;
   double wait_min_s = 2.0;
   double wait_max_s = 8.0;
