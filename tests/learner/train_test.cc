@@ -118,7 +118,8 @@ TEST_F(TrainTest, ShortRunWritesConfigMetricsAndCheckpoints) {
   const auto baseline =
       nlohmann::json::parse(ReadFile(dir / "val" / "baseline-straight" / "summary.json"));
   EXPECT_EQ(val[0]["sr"].get<double>(), baseline["pooled"]["sr"].get<double>());
-  EXPECT_NEAR(first_->best_val_sr, std::max(val[1]["sr"].get<double>(), val[2]["sr"].get<double>()),
+  EXPECT_NEAR(first_->best_val_sr,
+              std::max(val[1]["pooled"]["sr"].get<double>(), val[2]["pooled"]["sr"].get<double>()),
               1e-3);
   EXPECT_EQ(val[1]["env_steps"].get<int64_t>(), 400);
   EXPECT_EQ(val[2]["env_steps"].get<int64_t>(), 800);
