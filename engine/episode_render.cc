@@ -88,6 +88,7 @@ EpisodeView LoadEpisodeView(const h5::File& file, int episode, const std::string
   v.peds_visible = g.Has("peds_visible") ? g.Read<uint8_t>("peds_visible")
                                          : std::vector<uint8_t>(v.peds_active.size(), 1);
   v.waypoints = g.Read<float>("waypoints");
+  v.peds_model = g.Has("peds_model") ? g.Read<uint8_t>("peds_model") : std::vector<uint8_t>();
   v.rows = int(rdims[0]);
   v.num_peds = int(pdims[1]);
   if (v.rows < 1) throw InputError(file.file_path(), "episode " + name + " has no steps");
@@ -222,6 +223,8 @@ const Image& EpisodePainter::Frame(int t) {
     c.Disc(x, y, v_.ped_radius_m, color, seen ? 0.3 : 0.15);
     if (seen) c.Disc(x, y, v_.body_radius_m, color);
     c.Ring(x, y, v_.body_radius_m, color, 2.0);
+    if (size_t(i) < v_.peds_model.size() && v_.peds_model[size_t(i)])
+      c.Disc(x, y, v_.body_radius_m * 0.4, colors::kFree);
     if (t > 0) {
       const size_t kp = size_t(t - 1) * v_.num_peds + i;
       const double dx = x - v_.peds_xy[2 * kp], dy = y - v_.peds_xy[2 * kp + 1];

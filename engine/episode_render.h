@@ -6,7 +6,7 @@
 //   - the robot with its field of view, and a dot where each sensor ray stopped on a wall or a
 //     pedestrian (lines for a subset of them);
 //   - pedestrians the sensor sees (filled magenta) and those it does not (hollow grey), with
-//     headings;
+//     headings; those the social force model moves carry a white dot;
 //   - the waypoints in force, the path so far, start and goal, and a step / time counter;
 //   - when PPP plans, its soft cost field of the pedestrians seen in that step (PppGaussian,
 //     with the run's global.ppp values), as a heat ramp;
@@ -29,6 +29,7 @@ struct EpisodeView {
   std::vector<float> robot;                        // [rows, 5] x, y, yaw, v, omega
   std::vector<float> peds_xy;                      // [rows, P, 2]
   std::vector<uint8_t> peds_active, peds_visible;  // [rows, P]
+  std::vector<uint8_t> peds_model;                 // [P] 1: moved by SFM (a dot on its body)
   std::vector<float> waypoints;                    // [R, 3] step, x, y
   double goal_x = 0, goal_y = 0, goal_radius_m = 0.3;
   double ped_radius_m = 0.5, body_radius_m = 0.15, dt_s = 0.1, inflation_radius_m = 0.25;

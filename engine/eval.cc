@@ -389,6 +389,8 @@ bool RunEpisodes(const EvalRunConfig& config, const std::vector<std::string>& ma
     t->num_peds = ep.num_peds;
     t->goal_x = env.goal(e).x;
     t->goal_y = env.goal(e).y;
+    for (int i = 1; i <= ep.num_peds; ++i)
+      t->peds_model.push_back(env.ped_uses_sfm(env.crowd().Slot(e, i)) ? 1 : 0);
     RecordState(env, e, *t);
     traj[size_t(e)] = std::move(t);
   };

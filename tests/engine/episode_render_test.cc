@@ -65,6 +65,15 @@ TEST(EpisodePainter, SeenAndUnseenPedestriansAndTheRobotStandOut) {
   EXPECT_TRUE(Same(PixelAt(im, px(0.3), py(1.0)), colors::kFree));
 }
 
+TEST(EpisodePainter, SocialForcePedestriansCarryAWhiteDot) {
+  EpisodeView v = OneStep();
+  auto px = [&](double x) { return int((x + 0.9) / 0.1 * 4); };
+  auto py = [&](double y) { return int((78 - (y + 0.9) / 0.1) * 4); };
+  EXPECT_TRUE(Same(PixelAt(EpisodePainter(v, 4).Frame(0), px(2.5), py(1.0)), colors::kPedestrian));
+  v.peds_model = {1, 0};
+  EXPECT_TRUE(Same(PixelAt(EpisodePainter(v, 4).Frame(0), px(2.5), py(1.0)), colors::kFree));
+}
+
 TEST(EpisodePainter, LastFrameMarksTheCollision) {
   const EpisodeView v = OneStep();
   const Image im = EpisodePainter(v, 4).Frame(0);
