@@ -55,6 +55,7 @@ COMPARISONS = (
     ("rrl-ppp", "rrl-prime-ppp", "PPP during training (against PPP at evaluation only)"),
     ("rl-baseline-ppp", "rl-baseline", "replanning's gain for the RL baseline"),
     ("memory-ppp", "rrl-prime-ppp", "ours: rrl_memory+PPP against RRL′+PPP"),
+    ("rrl-prime-ppp", "rrl-prime-astar", "the paper's global-planner ablation: RRL′+PPP against RRL′+A*"),
 )
 RUN_OF = {"rrl-ppp": "rrl-ppp", "rrl-astar": "rrl-astar", "rrl": "rrl", "rl-baseline":
           "rl-baseline", "rrl-prime-ppp": "rrl", "rl-baseline-ppp": "rl-baseline",
@@ -219,8 +220,10 @@ def main():
     os.makedirs(a.out, exist_ok=True)
 
     rows, missing = {}, []
-    lines = ["| planner | seeds | " + " | ".join(HEADS) + " | paper SR | paper PSV | paper CO |",
-             "|---" * (len(HEADS) + 5) + "|"]
+    # Ours, then the paper's row in the same seven columns.
+    lines = ["| planner | seeds | " + " | ".join(HEADS) + " | " +
+             " | ".join("paper " + h for h in HEADS) + " |",
+             "|---" * (2 * len(HEADS) + 2) + "|"]
     for row, (label, paper) in PAPER.items():
         found = collect(a.eval_dir, a.seeds, row)
         if not found:
@@ -229,8 +232,7 @@ def main():
         rows[row] = {"label": label, "paper": dict(zip(METRICS, paper)) if paper else None,
                      "runs": [dict(seed=s, **f) for s, f in found]}
         cells = [cell([f[m] for _, f in found]) for m in METRICS]
-        p = ("–", "–", "–") if paper is None else (f"{paper[2]:.2f}", f"{paper[4]:.2f}",
-                                                   f"{paper[5]:.2f}")
+        p = ("–",) * len(HEADS) if paper is None else tuple(f"{v:.2f}" for v in paper)
         n = "–" if found[0][0] is None else str(len(found))
         lines.append(f"| {label} | {n} | " + " | ".join(cells) + " | " + " | ".join(p) + " |")
 
