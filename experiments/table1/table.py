@@ -79,6 +79,9 @@ def figures(summary):
         "sr": pooled["sr"], "ts": pooled["ts"], "psv": pooled["psv"], "co": pooled["co"],
         "to": pooled["to"], "episodes": pooled["episodes"],
         "local": in_root(summary["local"]), "global": summary["global"],
+        # The guidelines' metrics (envs/social_metrics.h), where the summary has them (binaries
+        # since issue 32; the committed Table I summaries predate them).
+        "social": pooled.get("social"),
     }
 
 

@@ -83,3 +83,21 @@ def test_a_run_record_keeps_its_wall_time_when_the_run_folder_is_gone(tmp_path):
     subprocess.run([sys.executable, SCRIPT, str(tmp_path / "eval"), "--out", str(out)],
                    check=True, capture_output=True)
     assert json.loads((out / "table1.json").read_text())["train_wall_s"] == {"rrl-s1": 150.0}
+
+
+def test_the_json_carries_the_social_metrics_of_summaries_that_have_them(tmp_path):
+    ev = tmp_path / "eval"
+    for s, spl in enumerate((0.8, 0.7, 0.9)):
+        d = ev / f"rrl-s{s}"
+        d.mkdir(parents=True)
+        with_social = summary(80, 1.0, 10)
+        with_social["pooled"]["social"] = {"spl": spl, "min_ttc_s": 3.0}
+        (d / "summary.json").write_text(json.dumps(with_social))
+    (ev / "dwa").mkdir()
+    (ev / "dwa" / "summary.json").write_text(json.dumps(summary(70, 0.5, 0)))
+    out = tmp_path / "results"
+    subprocess.run([sys.executable, SCRIPT, str(ev), "--seeds", "3", "--out", str(out)],
+                   check=True, capture_output=True)
+    rows = json.loads((out / "table1.json").read_text())["rows"]
+    assert [r["social"]["spl"] for r in rows["rrl"]["runs"]] == [0.8, 0.7, 0.9]
+    assert rows["dwa"]["runs"][0]["social"] is None  # an older summary: none, not zeros
