@@ -80,6 +80,22 @@ nlohmann::json Info(const fs::path& ckpt) {
   return nlohmann::json::parse(r.output.substr(r.output.find('{')));
 }
 
+// True once a line of metrics.jsonl reports updates > 0; false after `seconds`.
+bool WaitForUpdates(const fs::path& metrics, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    std::ifstream in(metrics);
+    for (std::string line; std::getline(in, line);) {
+      try {
+        if (nlohmann::json::parse(line).value("updates", int64_t(0)) > 0) return true;
+      } catch (const nlohmann::json::exception&) {  // a line still being written
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
 // --nprocs 2: SIGTERM to the launcher checkpoints once (rank 0) and stops both ranks, whose
 // final networks agree; --resume continues with 2 ranks, and with 1 (saying so).
 TEST(DistCli, NprocsSigtermCheckpointsAndResumeContinues) {
@@ -88,7 +104,8 @@ TEST(DistCli, NprocsSigtermCheckpointsAndResumeContinues) {
   const pid_t pid = Spawn(
       Tiny(out) + " dist.save_all_ranks=true --nprocs 2 --budget-steps 100000000", {}, dir / "log");
   ASSERT_TRUE(WaitForFile(out / "metrics.jsonl", 90)) << ReadFile(dir / "log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // Signal once the ranks have made updates (a metrics line says so), not after a fixed sleep.
+  ASSERT_TRUE(WaitForUpdates(out / "metrics.jsonl", 90)) << ReadFile(dir / "log");
   kill(pid, SIGTERM);
   const int status = WaitFor(pid, 60);
   const std::string log = ReadFile(dir / "log");
