@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "core/error.h"
+#include "engine/animation.h"
 #include "engine/eval.h"
 #include "envs/grid_ops.h"
 #include "envs/map_loaders.h"
@@ -251,6 +252,21 @@ const Image& EpisodePainter::Frame(int t) {
     c.Text(3 * font, 3 * font + 2 * line_h, label, color, font + 1, &kBanner);
   }
   return c.image();
+}
+
+int AnimateEpisode(const EpisodeView& view, const std::filesystem::path& out, int every,
+                   int px_per_cell) {
+  auto anim = OpenAnimation(out, std::max(1, int(std::lround(1.0 / view.dt_s)) / every));
+  if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
+  EpisodePainter painter(view, px_per_cell);
+  int frames = 0;
+  for (int t = 0; t < view.rows; ++t) {
+    if (t % every != 0 && t != view.rows - 1) continue;
+    anim->AddFrame(painter.Frame(t));
+    ++frames;
+  }
+  anim->Close();
+  return frames;
 }
 
 }  // namespace socnav

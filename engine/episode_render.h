@@ -12,6 +12,7 @@
 //     with the run's global.ppp values), as a heat ramp;
 //   - on the last frame, the outcome, with a red ring where a collision happened.
 // Files written before `peds_visible` was recorded draw every pedestrian as seen.
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,11 @@ class EpisodePainter {
   std::vector<uint8_t> inflated_;
   Canvas base_, frame_;
 };
+
+// Writes the episode as an animation (.gif or .mp4, engine/animation.h) of every `every`-th
+// step and the last, at real time divided by `every`, creating its folder; the frame count.
+int AnimateEpisode(const EpisodeView& view, const std::filesystem::path& out, int every,
+                   int px_per_cell = 0);
 
 // The bounding box of the grid's free cells, with a margin: the part of a map worth drawing.
 CellWindow KnownWindow(const OccupancyGrid& grid, int margin_cells);

@@ -13,7 +13,6 @@
 
 #include "core/error.h"
 #include "core/files.h"
-#include "engine/animation.h"
 #include "engine/episode_render.h"
 #include "engine/hdf5.h"
 
@@ -365,12 +364,8 @@ std::string FailureSection(const EvalRun& run, const ReportOptions& opt) {
       if (shown >= opt.examples_per_kind) break;
       if (!complete.count(k)) continue;
       const EpisodeView view = LoadEpisodeView(file, k, opt.maps_dir);
-      EpisodePainter painter(view, opt.px_per_cell);
       const fs::path gif = tmp / ("episode_" + std::to_string(k) + ".gif");
-      auto anim = OpenAnimation(gif, std::max(1, int(std::lround(1.0 / view.dt_s)) / opt.every));
-      for (int t = 0; t < view.rows; ++t)
-        if (t % opt.every == 0 || t == view.rows - 1) anim->AddFrame(painter.Frame(t));
-      anim->Close();
+      AnimateEpisode(view, gif, opt.every, opt.px_per_cell);
       s += "<figure><img alt='episode " + std::to_string(k) + "' src='data:image/gif;base64," +
            Base64(ReadFile(gif)) + "'><figcaption>episode " + std::to_string(k) + ": " +
            Escape(view.scene) + ", " + std::to_string(view.num_peds) + " pedestrians, " +

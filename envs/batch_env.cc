@@ -39,7 +39,9 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
       crowd_(num_envs, capacity_),
       paths_(num_envs, capacity_),
       ped_sfm_(size_t(num_envs) * size_t(capacity_), 0),
-      sfm_factors_(SfmPresetFactors(config.sfm.preset)) {
+      sfm_factors_(SfmPresetFactors(config.sfm.preset)),
+      uses_orca_(config.crowd.model != "sfm"),
+      uses_sfm_(config.crowd.model != "orca") {
   peds_max_ = config.crowd.peds_max;
   if (num_envs < 1)
     throw ConfigError("BatchEnv: num_envs must be at least 1, got " + std::to_string(num_envs));
@@ -203,8 +205,7 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   Rng model_rng(key.seed, key.index, kCrowdModelStream);
   for (int i = 0; i < capacity_; ++i)
     ped_sfm_[size_t(crowd_.Slot(env, i))] =
-        i > 0 && (config_.crowd.model == "sfm" ||
-                  (config_.crowd.model == "mix" && model_rng.Uniform(0, 1) < 0.5));
+        i > 0 && uses_sfm_ && (!uses_orca_ || model_rng.Uniform(0, 1) < 0.5);
   s.record = EpisodeRecord{};
   s.record.cooperative = key.cooperative;
   s.record.num_peds = key.num_peds;
@@ -381,10 +382,10 @@ void BatchEnv::StepEnv(int env, int thread) {
   crowd_.vx[rslot] = float((robot.x - px0) / config_.robot.dt_s);
   crowd_.vy[rslot] = float((robot.y - py0) / config_.robot.dt_s);
   SetPreferredVelocities(config_.orca, env, crowd_, paths_);
-  if (config_.crowd.model != "sfm")
+  if (uses_orca_)
     OrcaComputeVelocities(config_.orca, obstacles_, crowd_, env, env + 1,
                           workspace_->scratch(thread));
-  if (config_.crowd.model != "orca")  // overwrites the new velocities of its pedestrians
+  if (uses_sfm_)  // overwrites the new velocities of its pedestrians
     SfmComputeVelocities(config_.sfm, sfm_factors_, config_.orca, obstacles_, crowd_, env,
                          &ped_sfm_[size_t(crowd_.Slot(env, 0))]);
   OrcaCommit(config_.orca, obstacles_, crowd_, env, env + 1);

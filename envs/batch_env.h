@@ -248,6 +248,8 @@ class BatchEnv {
   PedPaths paths_;
   std::vector<uint8_t> ped_sfm_;  // per crowd slot: 1 where the social force model moves it
   SfmFactors sfm_factors_;        // sfm.preset's
+  // crowd.model, read once: whether ORCA and the social force model move anyone.
+  bool uses_orca_ = true, uses_sfm_ = false;
   std::unique_ptr<OrcaWorkspace> workspace_;
   std::vector<AStarPlanner> planners_;  // one per thread
   std::vector<RobotState> robots_;

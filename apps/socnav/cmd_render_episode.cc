@@ -9,7 +9,6 @@
 
 #include "apps/socnav/commands.h"
 #include "core/error.h"
-#include "engine/animation.h"
 #include "engine/episode_render.h"
 #include "engine/hdf5.h"
 
@@ -29,32 +28,19 @@ struct RenderEpisodeArgs {
   std::string maps;
 };
 
-// Draws one episode into `out` (an animation file, or a folder of PNG frames); the frame count.
+// Draws one episode into `out`: a name with an extension is an animation (.gif or .mp4, else
+// OpenAnimation refuses it), one without a folder of PNG frames. The frame count.
 int RenderOne(const EpisodeView& view, const fs::path& out, const RenderEpisodeArgs& args) {
+  if (out.has_extension()) return AnimateEpisode(view, out, args.every, args.px_per_cell);
+  fs::create_directories(out);
   EpisodePainter painter(view, args.px_per_cell);
-  std::unique_ptr<Animation> anim;
-  // A name with an extension is an animation (.gif or .mp4, else OpenAnimation refuses it);
-  // one without is a folder of PNG frames.
-  if (out.has_extension()) {
-    anim = OpenAnimation(out, std::max(1, int(std::lround(1.0 / view.dt_s)) / args.every));
-    if (out.has_parent_path()) fs::create_directories(out.parent_path());
-  } else {
-    fs::create_directories(out);
-  }
   int frames = 0;
   for (int t = 0; t < view.rows; ++t) {
     if (t % args.every != 0 && t != view.rows - 1) continue;
-    const Image& frame = painter.Frame(t);
-    if (anim) {
-      anim->AddFrame(frame);
-    } else {
-      char name[32];
-      std::snprintf(name, sizeof name, "frame_%05d.png", frames);
-      WritePng(out / name, frame);
-    }
-    ++frames;
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05d.png", frames++);
+    WritePng(out / name, painter.Frame(t));
   }
-  if (anim) anim->Close();
   return frames;
 }
 
