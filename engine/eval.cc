@@ -70,6 +70,7 @@ struct Stats {
   // pedestrian distances over episodes that had pedestrians.
   std::map<std::string, int64_t> social;
   int64_t with_peds = 0;
+  int64_t replans = 0, discovery_replans = 0, success_path_ratio = 0;  // the ratio in 1e-4
   static int64_t Fixed(double v) { return std::llround(v * 1e4); }
   void Add(const EvalOutcome& o) {
     ForEachSocialMetric(o.social, [&](const char* name, double v) { social[name] += Fixed(v); });
@@ -77,6 +78,9 @@ struct Stats {
       ++with_peds;
       social["min_ped_dist_m"] += Fixed(o.min_ped_dist_m);
     }
+    replans += o.replans;
+    discovery_replans += o.discovery_replans;
+    if (o.success) success_path_ratio += Fixed(o.path_ratio);
     ++episodes;
     success += o.success;
     collision += o.collision;
@@ -109,6 +113,13 @@ struct Stats {
           count > 0 ? nlohmann::json(Round4(double(sum) * 1e-4 / double(count))) : nlohmann::json();
     }
     j["social"] = m;
+    // Global planning: replans per episode, and the driven path against the shortest one with
+    // the whole map known, over the successful episodes (what not knowing the layout costs).
+    j["planning"] = {{"replans", Round4(double(replans) / n)},
+                     {"discovery_replans", Round4(double(discovery_replans) / n)},
+                     {"path_ratio", success > 0 ? nlohmann::json(Round4(double(success_path_ratio) *
+                                                                        1e-4 / double(success)))
+                                                : nlohmann::json()}};
     return j;
   }
 };
@@ -126,6 +137,9 @@ EvalOutcome OutcomeOf(int ordinal, const EpisodeRecord& r) {
   o.num_peds = r.num_peds;
   o.min_ped_dist_m = r.num_peds > 0 ? r.min_ped_dist_m : -1;
   o.social = r.social;
+  o.replans = r.replans;
+  o.discovery_replans = r.discovery_replans;
+  o.path_ratio = r.geodesic_m > 0 ? r.path_length_m / r.geodesic_m : 0;
   return o;
 }
 
@@ -267,6 +281,7 @@ nlohmann::json Summarize(const EvalRunConfig& config, const std::vector<EvalEpis
   nlohmann::json j = nlohmann::json::object();
   j["local"] = config.eval.local;
   j["global"] = config.global.planner;
+  j["map_knowledge"] = config.global.map_knowledge;
   j["scene_set"] = config.eval.scenes.empty() ? config.eval.scene_set : std::string("list");
   j["split"] = config.eval.split;
   j["seed"] = config.eval.seed;

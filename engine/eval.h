@@ -54,16 +54,14 @@ struct EvalConfig {
   }
 };
 
-// The whole config of `socnav eval`: the world sections plus `eval:` and `global:`.
+// The whole config of `socnav eval`: the world sections (with `global:`) plus `eval:`.
 struct EvalRunConfig : WorldConfig {
   EvalConfig eval;
-  GlobalPlannerConfig global;
   DwaConfig dwa;  // used when eval.local is "dwa"
   template <class V>
   void Visit(V& v) {
     WorldConfig::Visit(v);
     v.Field("eval", eval);
-    v.Field("global", global);
     v.Field("dwa", dwa);
   }
 };
@@ -113,6 +111,8 @@ struct EvalOutcome {
   int num_peds = 0;
   double min_ped_dist_m = -1;  // -1: no pedestrians
   SocialMetrics social;        // the guidelines' metrics (envs/social_metrics.h)
+  int replans = 0, discovery_replans = 0;
+  double path_ratio = 0;  // path driven / the full-knowledge shortest path (start to goal)
 };
 // The outcome of a finished episode's record.
 EvalOutcome OutcomeOf(int ordinal, const EpisodeRecord& r);

@@ -141,6 +141,10 @@ std::map<int, PartialLine> LoadPartial(const fs::path& path, const std::vector<E
       p.outcome.min_ped_dist_m = r.value("min_ped_dist_m", -1.0);
       ForEachSocialMetric(p.outcome.social,
                           [&](const char* name, double& v) { v = r.value(name, 0.0); });
+      p.outcome.replans = r.value("replans", 0);
+      p.outcome.discovery_replans = r.value("discovery_replans", 0);
+      const double geodesic = r.value("geodesic_m", 0.0);
+      p.outcome.path_ratio = geodesic > 0 ? r.value("path_length_m", 0.0) / geodesic : 0;
       p.csv_row = j.at("csv").get<std::string>();
       out[ord] = std::move(p);
     } catch (const std::exception&) {

@@ -26,6 +26,8 @@ void ForEachColumn(const EpisodeRecord& r, F&& f) {
   f("path_length_m", nlohmann::json(r.path_length_m));
   f("geodesic_m", nlohmann::json(r.geodesic_m));
   f("min_ped_dist_m", nlohmann::json(r.num_peds > 0 ? r.min_ped_dist_m : -1.0));
+  f("replans", nlohmann::json(r.replans));
+  f("discovery_replans", nlohmann::json(r.discovery_replans));
   ForEachSocialMetric(r.social, [&](const char* name, double v) { f(name, nlohmann::json(v)); });
 }
 

@@ -34,9 +34,11 @@ struct Replanner::Impl {
     GlobalPlanResult result;
     std::atomic<bool> done{false};
     bool outstanding = false;
-    uint64_t serial = 0;   // the env's episode serial at the request
-    int request_step = 0;  // the episode step at the request
-    int retry_step = 0;    // after a fallback: no request before this step of episode `serial`
+    uint64_t serial = 0;     // the env's episode serial at the request
+    int request_step = 0;    // the episode step at the request
+    int retry_step = 0;      // after a fallback: no request before this step of episode `serial`
+    bool discovery = false;  // a newly seen wall on the path triggered the request
+    CostGrid belief;         // map_knowledge observed: the env's belief costs at the request
     Clock::time_point enqueued;
   };
 
@@ -112,7 +114,7 @@ struct Replanner::Impl {
       return;
     }
     if (s.result.found) {
-      env.SetWaypoints(e, s.result.waypoints.data(), int(s.result.waypoints.size()));
+      env.SetWaypoints(e, s.result.waypoints.data(), int(s.result.waypoints.size()), s.discovery);
       ++c.applied;
       return;
     }
@@ -126,7 +128,9 @@ struct Replanner::Impl {
       ++c.fallback_no_path;
   }
 
-  // Snapshots env e into its slot and queues it when the trigger holds. True when queued.
+  // Snapshots env e into its slot and queues it when a trigger holds: a visible pedestrian near
+  // the next waypoints, or (map_knowledge observed) a newly seen wall across the path. True
+  // when queued.
   bool MaybeRequest(const BatchEnv& env, int e, Slot& s) {
     if (s.serial == env.episode_serial(e) && env.episode_steps(e) < s.retry_step) return false;
     // Visible pedestrians: bit i of the mask is crowd slot e * capacity + i + 1.
@@ -142,9 +146,19 @@ struct Replanner::Impl {
       req.AddPed(crowd.px[size_t(k)], crowd.py[size_t(k)], crowd.vx[size_t(k)],
                  crowd.vy[size_t(k)]);
     }
-    if (req.num_peds == 0 || !ReplanTriggered(config, env.waypoints(e), env.num_waypoints(e),
-                                              req.peds.data(), req.num_peds))
+    const bool discovery = env.path_blocked(e);
+    if (!discovery &&
+        (req.num_peds == 0 || !ReplanTriggered(config, env.waypoints(e), env.num_waypoints(e),
+                                               req.peds.data(), req.num_peds)))
       return false;
+    s.discovery = discovery;
+    req.base_cost = nullptr;
+    if (const MapBelief* belief = env.belief(e)) {
+      // The belief as it is now: the env goes on updating its own while the plan is made.
+      // One request per env at a time, so the slot's copy is the worker's until it is done.
+      belief->FillCost(&s.belief);
+      req.base_cost = &s.belief;
+    }
     const RobotState& robot = env.robot(e);
     req.map = &env.map_of(e);
     req.robot_x = robot.x;

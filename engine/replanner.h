@@ -37,29 +37,6 @@
 
 namespace socnav {
 
-// The `global` section: the replanner's own keys, then the planners' (envs/global_planner.h:
-// lethal_radius_m, trigger_distance_m, trigger_waypoints, length_slack, start_escape_radius_m
-// and the ppp.* sub-section), all at the same level.
-struct GlobalPlannerConfig : GlobalPlanParams {
-  std::string planner = "none";    // none | astar | ppp
-  std::string mode = "train";      // train | eval
-  int latency_steps = 2;           // eval mode: steps between a request and its plan's use
-  int threads = 1;                 // planner worker threads
-  int queue_capacity = 256;        // bounded request queue; full: train refuses, eval waits
-  int fallback_backoff_steps = 5;  // after a fallback, no new request for this many steps
-                                   // (0: retry every step while triggered, as the paper's code)
-  template <class V>
-  void Visit(V& v) {
-    v.Field("planner", planner, OneOf{{"none", "astar", "ppp"}});
-    v.Field("mode", mode, OneOf{{"train", "eval"}});
-    v.Field("latency_steps", latency_steps, Range{0, 10000});
-    v.Field("threads", threads, Range{1, 256});
-    v.Field("queue_capacity", queue_capacity, Range{1, 1 << 20});
-    v.Field("fallback_backoff_steps", fallback_backoff_steps, Range{0, 1000000});
-    GlobalPlanParams::Visit(v);
-  }
-};
-
 // Over the replanner's life. Always requests == applied + fallbacks + stale + awaiting; after
 // Drain() also completed == requests. Every trigger is either a request or refused.
 struct ReplanCounters {

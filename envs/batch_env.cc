@@ -101,6 +101,13 @@ void BatchEnv::Init(const std::vector<std::string>& maps) {
   threads_ = std::max(1, std::min(threads_, num_envs_));
   workspace_ = std::make_unique<OrcaWorkspace>(obstacles_, crowd_, threads_);
   planners_.assign(threads_, AStarPlanner(conn));
+  if (config_.global.observed()) {
+    beliefs_.resize(size_t(num_envs_));
+    ray_stops_.resize(size_t(num_envs_) * sensor_->num_rays());
+    belief_paths_.resize(size_t(threads_));
+    belief_costs_.resize(size_t(threads_));
+    belief_waypoints_.resize(size_t(threads_));
+  }
   robots_.resize(num_envs_);
   slots_.resize(num_envs_);
   waypoints_.assign(size_t(num_envs_) * kMaxWaypoints, Waypoint{0, 0});
@@ -155,7 +162,20 @@ const Waypoint* BatchEnv::waypoints(int env) const {
   return &waypoints_[size_t(env) * kMaxWaypoints + slots_[env].wp_next];
 }
 
-void BatchEnv::SetWaypoints(int env, const Waypoint* waypoints, int count) {
+void BatchEnv::SetWaypoints(int env, const Waypoint* waypoints, int count, bool discovery) {
+  ReplaceWaypoints(env, waypoints, count);
+  Slot& s = slots_[env];
+  ++s.record.replans;
+  s.record.discovery_replans += discovery;
+  // Cells seen while the plan was made may already block it.
+  if (observed()) {
+    const RobotState& r = robots_[env];
+    s.path_blocked = PathBlocked(beliefs_[size_t(env)], map_of(env).grid, r.x, r.y,
+                                 this->waypoints(env), num_waypoints(env));
+  }
+}
+
+void BatchEnv::ReplaceWaypoints(int env, const Waypoint* waypoints, int count) {
   Slot& s = slots_[env];
   s.wp_next = 0;
   s.wp_count = std::min(count, kMaxWaypoints);
@@ -214,6 +234,8 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   s.record.index = key.index;
   s.record.env = env;
   s.record.geodesic_m = spec.path_length_m;
+  s.path_blocked = false;
+  if (observed()) beliefs_[size_t(env)].Reset(map, config_.global.unknown_cost);
   s.social.Start(spec.start_x, spec.start_y, spec.start_yaw, spec.goal_x, spec.goal_y,
                  config_.robot.dt_s);
   done_[env] = 0;
@@ -222,6 +244,27 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
     for (int i = 0; i < capacity_ - 1; ++i) mem[i].age = config_.sensor.memory.steps + 1;
   }
   Observe(env);
+  if (observed()) PlanOnBelief(env, std::min(omp_get_thread_num(), threads_ - 1));
+}
+
+void BatchEnv::PlanOnBelief(int env, int thread) {
+  Slot& s = slots_[env];
+  const OccupancyGrid& grid = map_of(env).grid;
+  const RobotState& r = robots_[env];
+  std::vector<Waypoint>& wps = belief_waypoints_[size_t(thread)];
+  wps.assign(1, s.goal);
+  int sx, sy, gx, gy;
+  if (grid.WorldToCell(r.x, r.y, &sx, &sy) && grid.WorldToCell(s.goal.x, s.goal.y, &gx, &gy)) {
+    // Seen-occupied cells are truly occupied, so the true path is open in the belief and a
+    // path is always found; the goal alone is the fallback all the same.
+    GridPath& path = belief_paths_[size_t(thread)];
+    CostGrid& cost = belief_costs_[size_t(thread)];
+    beliefs_[size_t(env)].FillCost(&cost);
+    planners_[size_t(thread)].Plan(cost, grid.Index(sx, sy), grid.Index(gx, gy), &path);
+    if (path.found) PathWaypoints(grid, path, config_.planner.waypoint_spacing_m, s.goal, &wps);
+  }
+  ReplaceWaypoints(env, wps.data(), int(wps.size()));
+  s.path_blocked = false;
 }
 
 void BatchEnv::Observe(int env) {
@@ -241,11 +284,21 @@ void BatchEnv::Observe(int env) {
   out.local_map = &local_maps_[env * cells];
   out.ped_map = &ped_maps_[env * cells];
   out.vector_obs = &vector_obs_[size_t(env) * vector_size_];
-  const SensorResult res =
-      sensor_->Sense(map_of(env).grid, RobotPose{r.x, r.y, r.yaw}, peds, s.goal, waypoints(env),
-                     num_waypoints(env), s.prev_action, out);
+  if (observed()) {
+    out.rays = &ray_stops_[size_t(env) * sensor_->num_rays()];
+    out.world_seen = beliefs_[size_t(env)].seen();
+  }
+  const OccupancyGrid& grid = map_of(env).grid;
+  const SensorResult res = sensor_->Sense(grid, RobotPose{r.x, r.y, r.yaw}, peds, s.goal,
+                                          waypoints(env), num_waypoints(env), s.prev_action, out);
   s.visible_mask = res.visible_mask;
   s.nearest_visible_m = res.nearest_visible_dist_m;
+  if (observed()) {
+    MapBelief& belief = beliefs_[size_t(env)];
+    belief.Observe(grid, out.rays, sensor_->num_rays());
+    if (belief.newly_blocked() > 0 && !s.path_blocked)
+      s.path_blocked = PathBlocked(belief, grid, r.x, r.y, waypoints(env), num_waypoints(env));
+  }
   if (!memory_.empty()) Remember(env, RobotPose{r.x, r.y, r.yaw}, res.visible_mask);
 }
 

@@ -26,6 +26,8 @@
 #include "envs/config.h"
 #include "envs/crowd.h"
 #include "envs/episode.h"
+#include "envs/global_planner.h"
+#include "envs/map_belief.h"
 #include "envs/orca.h"
 #include "envs/rewards.h"
 #include "envs/robot.h"
@@ -60,6 +62,8 @@ struct WorldConfig : SocnavConfig {
   SfmConfig sfm;  // crowd.model sfm or mix
   SensorConfig sensor;
   RewardConfig reward;
+  // Global planning: the env reads map_knowledge, the replanner (engine/replanner.h) the rest.
+  GlobalPlannerConfig global;
   template <class V>
   void Visit(V& v) {
     SocnavConfig::Visit(v);
@@ -69,6 +73,7 @@ struct WorldConfig : SocnavConfig {
     v.Field("sfm", sfm);
     v.Field("sensor", sensor);
     v.Field("reward", reward);
+    v.Field("global", global);
   }
 };
 
@@ -101,6 +106,8 @@ struct EpisodeRecord {
   double path_length_m = 0;     // distance the robot travelled
   double geodesic_m = 0;        // the sampled start-goal path length
   double min_ped_dist_m = 1e9;  // closest robot-pedestrian centre distance
+  int replans = 0;              // global plans that became the waypoints (SetWaypoints)
+  int discovery_replans = 0;    // of them, those a newly seen wall triggered (map_knowledge)
   SocialMetrics social;         // the guidelines' metrics (envs/social_metrics.h), at the end
   bool cooperative = true;
   int num_peds = 0;
@@ -192,8 +199,16 @@ class BatchEnv {
   Waypoint goal(int env) const { return slots_[env].goal; }
   // Replaces the remaining waypoints (a global planner's new path); the goal stays the true goal.
   // The vector observation's goal and waypoint slots are rewritten to match, so the next action
-  // sees the waypoints that the next reward is computed on.
-  void SetWaypoints(int env, const Waypoint* waypoints, int count);
+  // sees the waypoints that the next reward is computed on. Counted in the episode's record as
+  // a replan, and as a discovery replan when a newly seen wall caused it.
+  void SetWaypoints(int env, const Waypoint* waypoints, int count, bool discovery = false);
+  // global.map_knowledge observed: what env's robot has seen of its map this episode (null with
+  // full knowledge). Its first waypoints were planned on it after the first observation.
+  bool observed() const { return !beliefs_.empty(); }
+  const MapBelief* belief(int env) const { return observed() ? &beliefs_[size_t(env)] : nullptr; }
+  // Observed: the remaining path crosses a cell seen occupied since it was planned; a global
+  // planner replans (engine/replanner.h).
+  bool path_blocked(int env) const { return slots_[env].path_blocked; }
   // Bit i: pedestrian i (crowd slot i + 1) was visible to the robot's sensor in the last step.
   uint64_t visible_mask(int env) const { return slots_[env].visible_mask; }
   // Steps taken in the current episode of env, and a number that changes with every episode
@@ -218,6 +233,7 @@ class BatchEnv {
     float prev_action[2] = {0, 0};
     uint64_t visible_mask = 0;
     float nearest_visible_m = 1e9f;
+    bool path_blocked = false;
     EpisodeRecord record;
     SocialTally social;
   };
@@ -225,6 +241,9 @@ class BatchEnv {
   void StepEnv(int env, int thread);
   void EndEpisode(int env);
   void Observe(int env);
+  // Observed: the episode's first waypoints, planned on the belief of its first observation.
+  void PlanOnBelief(int env, int thread);
+  void ReplaceWaypoints(int env, const Waypoint* waypoints, int count);
   // sensor.memory.steps: ages env's memory by a step, stores the pedestrians visible now
   // and writes the memory slots of its vector observation.
   void Remember(int env, const RobotPose& pose, uint64_t visible);
@@ -262,6 +281,13 @@ class BatchEnv {
     int age = 0;
   };
   std::vector<PedMemory> memory_;
+  // global.map_knowledge observed (else empty): a belief per env, the rays of its last
+  // observation [N, num_rays], and per-thread buffers for the first plan on it.
+  std::vector<MapBelief> beliefs_;
+  std::vector<RayStop> ray_stops_;
+  std::vector<GridPath> belief_paths_;
+  std::vector<CostGrid> belief_costs_;
+  std::vector<std::vector<Waypoint>> belief_waypoints_;
 
   std::vector<float> actions_, vector_obs_, rewards_, final_vector_obs_, final_nearest_visible_;
   std::vector<uint8_t> local_maps_, ped_maps_, final_local_maps_, final_ped_maps_;

@@ -138,8 +138,11 @@ void GlobalPlanner::Warm(const PlanningMap& map) {
 
 void GlobalPlanner::RestoreCostmap() {
   if (!applied_) return;
-  // Copy the static costs back and zero the Gaussians, window by window.
+  // Copy the static costs back and zero the Gaussians, window by window. Costs built on a
+  // request's base are not restored: that snapshot may be gone, and the next plan on the map
+  // copies its base whole.
   const int w = applied_->cost.width;
+  const bool restore = applied_->holds_map_costs;
   const float* base = applied_->map->cost.cost.data();
   float* cost = applied_->cost.cost.data();
   float* g = g_.data();
@@ -148,7 +151,7 @@ void GlobalPlanner::RestoreCostmap() {
     const int n = win.x1 - win.x0 + 1;
     for (int cy = win.y0; cy <= win.y1; ++cy) {
       const int row = cy * w + win.x0;
-      std::copy(base + row, base + row + n, cost + row);
+      if (restore) std::copy(base + row, base + row + n, cost + row);
       std::fill(g + row, g + row + n, 0.0f);
     }
   }
@@ -163,7 +166,14 @@ const CostGrid& GlobalPlanner::BuildCostmap(const GlobalPlanRequest& req) {
   const OccupancyGrid& grid = req.map->grid;
   const int w = grid.width(), h = grid.height();
   const double res = grid.resolution(), ox = grid.origin().x, oy = grid.origin().y;
-  const float* base = req.map->cost.cost.data();
+  const bool own_base = req.base_cost && req.base_cost->width == w && req.base_cost->height == h;
+  const CostGrid& base_grid = own_base ? *req.base_cost : req.map->cost;
+  if (own_base || !buf.holds_map_costs) {
+    // Planning on another base than last time: start from a whole copy of it.
+    std::copy(base_grid.cost.begin(), base_grid.cost.end(), buf.cost.cost.begin());
+    buf.holds_map_costs = !own_base;
+  }
+  const float* base = base_grid.cost.data();
   float* cost = buf.cost.cost.data();
   float* gbuf = g_.data();
   const bool ppp = kind_ == GlobalPlannerKind::kPpp;

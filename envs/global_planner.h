@@ -94,6 +94,40 @@ struct GlobalPlanParams {
   }
 };
 
+// The `global` section of the world config: what the robot knows of the map (read by the
+// BatchEnv), the replanner's own keys (engine/replanner.h), then the planners' (lethal_radius_m,
+// trigger_distance_m, trigger_waypoints, length_slack, start_escape_radius_m and the ppp.*
+// sub-section), all at the same level.
+struct GlobalPlannerConfig : GlobalPlanParams {
+  std::string planner = "none";    // none | astar | ppp
+  std::string mode = "train";      // train | eval
+  int latency_steps = 2;           // eval mode: steps between a request and its plan's use
+  int threads = 1;                 // planner worker threads
+  int queue_capacity = 256;        // bounded request queue; full: train refuses, eval waits
+  int fallback_backoff_steps = 5;  // after a fallback, no new request for this many steps
+                                   // (0: retry every step while triggered, as the paper's code)
+  // full: the planners see the true map from the first step (the protocol). observed: each env
+  // keeps a belief of the map from its own rays (envs/map_belief.h), the first waypoints and
+  // every replan are planned on it, and a path crossing a newly seen wall triggers a replan.
+  std::string map_knowledge = "full";
+  // Observed: an unknown cell costs 1 + this (seen free: 1): a mild preference for what has
+  // been seen that keeps A*'s distance heuristic close, so a plan expands few cells.
+  double unknown_cost = 0.25;
+  bool observed() const { return map_knowledge == "observed"; }
+  template <class V>
+  void Visit(V& v) {
+    v.Field("planner", planner, OneOf{{"none", "astar", "ppp"}});
+    v.Field("mode", mode, OneOf{{"train", "eval"}});
+    v.Field("latency_steps", latency_steps, Range{0, 10000});
+    v.Field("threads", threads, Range{1, 256});
+    v.Field("queue_capacity", queue_capacity, Range{1, 1 << 20});
+    v.Field("fallback_backoff_steps", fallback_backoff_steps, Range{0, 1000000});
+    v.Field("map_knowledge", map_knowledge, OneOf{{"full", "observed"}});
+    v.Field("unknown_cost", unknown_cost, Range{0.0, 1e6});
+    GlobalPlanParams::Visit(v);
+  }
+};
+
 enum class GlobalPlannerKind { kNone, kAStar, kPpp };
 // "none", "astar" or "ppp"; ConfigError otherwise.
 GlobalPlannerKind ParseGlobalPlannerKind(const std::string& name);
@@ -113,7 +147,10 @@ struct GlobalPlanRequest {
   Waypoint goal{0, 0};
   int remaining_steps = 0;  // steps left in the episode
   uint64_t version = 0;     // opaque to the planner; copied into the result
-  int num_peds = 0;         // visible pedestrians, peds[0 .. num_peds)
+  // The static costs to plan on, the map's size (global.map_knowledge observed: the env's
+  // belief, snapshot at the request); null: the map's own (map->cost).
+  const CostGrid* base_cost = nullptr;
+  int num_peds = 0;  // visible pedestrians, peds[0 .. num_peds)
   std::array<PedSnapshot, kMaxPlanPeds> peds;
   // Appends a pedestrian; false (ignored) when full.
   bool AddPed(float x, float y, float vx, float vy) {
@@ -178,7 +215,8 @@ class GlobalPlanner {
  private:
   struct MapBuffers {
     const PlanningMap* map = nullptr;
-    CostGrid cost;  // the map's costs plus the current pedestrians' (restored after)
+    CostGrid cost;                // the base costs plus the current pedestrians' (restored after)
+    bool holds_map_costs = true;  // false after a plan on a request's base_cost
   };
   struct Window {
     int x0, y0, x1, y1;  // inclusive cell bounds

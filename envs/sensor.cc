@@ -59,15 +59,19 @@ inline int CellAfter(double x, double d) { return d >= 0 ? FastFloor(x) : -FastF
 
 // Exact traversal of the world grid from (gx, gy) (in cells) along the unit direction (dx, dy):
 // the distance in metres at which the ray enters the first cell that is not free (outside the
-// grid counts as occupied), or -1 when there is none before `limit_m`.
+// grid counts as occupied), or -1 when there is none before `limit_m`. With kMark, every free
+// cell entered before that distance gets kWorldSeenFree in seen[] and *hit_cell is the index of
+// the cell it stopped in (-1: the limit came first, or it stopped at the grid's edge).
 //
 // It visits the cells Amanatides-Woo visits, organised by the major axis: the ray crosses one
 // major-axis slab (a column when |dx| >= |dy|) per iteration and meets at most two cells in it,
 // the one it enters the slab in and the one it leaves it from. Both are checked with one
 // predictable branch (no x-or-y choice per step), the minor coordinate steps in fixed point,
 // and only a hit pays for computing its distance.
+template <bool kMark>
 double WorldHit(const OccupancyGrid& grid, double gx, double gy, double dx, double dy,
-                double limit_m) {
+                double limit_m, uint8_t* seen = nullptr, int32_t* hit_cell = nullptr) {
+  if constexpr (kMark) *hit_cell = -1;
   if (!std::isfinite(gx) || !std::isfinite(gy)) return 0;
   const double res = grid.resolution();
   const double limit = limit_m / res;  // in cells
@@ -104,14 +108,28 @@ double WorldHit(const OccupancyGrid& grid, double gx, double gy, double dx, doub
   int row = CellAfter(q, dq);  // minor cell where the ray enters the current slab
   for (int k = 0; k < steps; ++k, base += step_p, q_fx += step_fx) {
     const int row_out = int((q_fx - adj_out) >> 32);
+    const int64_t in = base + int64_t(row) * stride_q, out = base + int64_t(row_out) * stride_q;
     if (unsigned(row) >= nq || unsigned(row_out) >= nq ||
-        (uint8_t(cells[base + int64_t(row) * stride_q]) |
-         uint8_t(cells[base + int64_t(row_out) * stride_q])) != 0) [[unlikely]] {
-      if (unsigned(row) >= nq || cells[base + int64_t(row) * stride_q] != Cell::kFree)
+        (uint8_t(cells[in]) | uint8_t(cells[out])) != 0) [[unlikely]] {
+      if (unsigned(row) >= nq || cells[in] != Cell::kFree) {
+        if constexpr (kMark)
+          if (unsigned(row) < nq) *hit_cell = int32_t(in);
         return k == 0 ? 0.0 : (double(first + k * sp + (dp < 0)) - p) / dp * res;
+      }
       // Entered the second cell on the minor boundary between the two.
       const double t = (double(up ? row_out : row) - q) / dq;
+      if constexpr (kMark) {
+        seen[in] = kWorldSeenFree;
+        if (t < limit && unsigned(row_out) < nq) *hit_cell = int32_t(out);
+      }
       return t < limit ? t * res : -1;
+    }
+    if constexpr (kMark) {
+      // Plain stores (the same cell twice when the ray stays in one row of the slab); in the
+      // slab holding the limit, the second cell may only be entered beyond it.
+      seen[in] = kWorldSeenFree;
+      if (k + 1 < count || (row_out != row && (double(up ? row_out : row) - q) / dq < limit))
+        seen[out] = kWorldSeenFree;
     }
     row = int((q_fx - adj_next) >> 32);
   }
@@ -143,9 +161,9 @@ struct Candidate {
 }  // namespace
 
 double CastRay(const OccupancyGrid& grid, double x, double y, double angle, double max_m) {
-  return WorldHit(grid, (x - grid.origin().x) / grid.resolution(),
-                  (y - grid.origin().y) / grid.resolution(), std::cos(angle), std::sin(angle),
-                  max_m);
+  return WorldHit<false>(grid, (x - grid.origin().x) / grid.resolution(),
+                         (y - grid.origin().y) / grid.resolution(), std::cos(angle),
+                         std::sin(angle), max_m);
 }
 
 int SensorConfig::DerivedNumRays() const {
@@ -253,10 +271,20 @@ SensorResult Sensor::Sense(const OccupancyGrid& grid, const RobotPose& pose, con
         ped = k;
       }
     }
-    const double wdx = c * ray_cos_[r] - s * ray_sin_[r];
-    const double wdy = s * ray_cos_[r] + c * ray_sin_[r];
-    const double t_wall = WorldHit(grid, gx, gy, wdx, wdy, t_ped);
+    double wdx, wdy;
+    RayDirection(r, c, s, &wdx, &wdy);
+    int32_t hit_cell = -1;
+    const double t_wall =
+        out.world_seen ? WorldHit<true>(grid, gx, gy, wdx, wdy, t_ped, out.world_seen, &hit_cell)
+                       : WorldHit<false>(grid, gx, gy, wdx, wdy, t_ped);
     if (t_wall < 0 && ped >= 0) result.visible_mask |= uint64_t(1) << cand[ped].id;
+    if (out.rays) {
+      out.rays[r].world_cell = t_wall >= 0 ? hit_cell : -1;
+      out.rays[r].dist_m = float(t_wall >= 0 ? t_wall : t_ped);
+      out.rays[r].kind = t_wall >= 0 ? RayStopKind::kWorld
+                         : ped >= 0  ? RayStopKind::kPedestrian
+                                     : RayStopKind::kRange;
+    }
     if (!local) continue;
 
     // Cells the ray crossed are free; the cell it stopped in on a wall is occupied. Occupied

@@ -174,12 +174,29 @@ struct RobotPose {
   double x = 0, y = 0, yaw = 0;
 };
 
+// Where one ray stopped: its distance from the robot and what stopped it.
+enum class RayStopKind : uint8_t { kRange = 0, kWorld = 1, kPedestrian = 2 };
+struct RayStop {
+  float dist_m = 0;  // the range, the distance to a pedestrian's disc, or to the first cell
+                     // that is not free (an occupied or unknown world cell, or the grid's edge)
+  RayStopKind kind = RayStopKind::kRange;
+  int32_t world_cell = -1;  // kWorld: the world cell it stopped in (-1: the grid's edge);
+                            // filled when SensorOutput::world_seen is given
+};
+
+// The value SensorOutput::world_seen gets on every free world cell a ray crossed.
+inline constexpr uint8_t kWorldSeenFree = 1;
+
 // Caller-owned outputs; any pointer may be null to skip that output.
 struct SensorOutput {
   uint8_t* local_map = nullptr;  // N * N codes, layout above
   uint8_t* ped_map = nullptr;    // N * N, 1 on visible pedestrians' discs
   float* vector_obs = nullptr;   // kVectorObsSize floats
   float* ped_dist_m = nullptr;   // PedView::count floats: centre distance if visible, else +inf
+  RayStop* rays = nullptr;       // num_rays() stops, in ray order (the map belief reads them)
+  // World-grid-sized bytes: each free world cell a ray entered before its stop is set to
+  // kWorldSeenFree, by the very traversal that decides where the ray stops.
+  uint8_t* world_seen = nullptr;
 };
 
 struct SensorResult {
@@ -219,7 +236,12 @@ class Sensor {
   const SensorConfig& config() const { return config_; }
   int num_rays() const { return num_rays_; }
   int map_cells() const { return n_; }
-  // Precomputed ego traversal size (cells over all rays), for benchmarks and tests.
+  // Ray r's unit direction in the world for a robot at yaw (cos, sin): the very direction
+  // Sense traverses, so a second walk along it (the map belief's) visits the same cells.
+  void RayDirection(int r, double cos_yaw, double sin_yaw, double* dx, double* dy) const {
+    *dx = cos_yaw * ray_cos_[size_t(r)] - sin_yaw * ray_sin_[size_t(r)];
+    *dy = sin_yaw * ray_cos_[size_t(r)] + cos_yaw * ray_sin_[size_t(r)];
+  }
 
  private:
   SensorConfig config_;

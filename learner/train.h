@@ -163,7 +163,6 @@ struct TrainConfig : WorldConfig {
   TrainLoopConfig train;
   CheckpointConfig checkpoint;
   ValidationConfig validation;
-  GlobalPlannerConfig global;
   DwaConfig dwa;    // for a `dwa` validation baseline
   DistConfig dist;  // data-parallel runs (learner/dist.h)
   TrainConfig() {
@@ -182,7 +181,6 @@ struct TrainConfig : WorldConfig {
     v.Field("train", train);
     v.Field("checkpoint", checkpoint);
     v.Field("validation", validation);
-    v.Field("global", global);
     v.Field("dwa", dwa);
     v.Field("dist", dist);
   }

@@ -124,15 +124,8 @@ void SourceToJson(nlohmann::json& j, const std::string& conn, const std::string&
   if (!note.empty()) j["note"] = note;
 }
 
-// What `bench plan --config` reads: the world and the global planner's section.
-struct BenchPlanConfig : WorldConfig {
-  GlobalPlannerConfig global;
-  template <class V>
-  void Visit(V& v) {
-    WorldConfig::Visit(v);
-    v.Field("global", global);
-  }
-};
+// What `bench plan --config` reads: the world, the global planner's section among it.
+using BenchPlanConfig = WorldConfig;
 
 // A full replan (costmap, A*, waypoints, restore) with the GlobalPlanner, one thread.
 int RunBenchReplan(const BenchPlanArgs& args, const BenchPlanConfig& config,

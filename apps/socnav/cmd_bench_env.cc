@@ -24,6 +24,7 @@ struct BenchEnvArgs {
   bool json = false;
   std::string planner = "none";  // global replanning (train mode) inside the timed loop
   int planner_threads = 1;
+  std::string map_knowledge;  // "": the config's global.map_knowledge
   ConfigArgs config;
 };
 
@@ -35,11 +36,12 @@ int RunBenchEnv(const BenchEnvArgs& args) {
   const std::string set = SceneArgument(args.scenes, args.maps);
   config.env.scenes = set;
   config.env.split = "train";
-  BatchEnv env(config, args.envs);
-  GlobalPlannerConfig global;
+  if (!args.map_knowledge.empty()) config.global.map_knowledge = args.map_knowledge;
+  GlobalPlannerConfig& global = config.global;
   global.planner = args.planner;
   global.mode = "train";
   global.threads = args.planner_threads;
+  BatchEnv env(config, args.envs);
   Replanner replanner(global, env);
   env.Reset();
   replanner.Update(env);
@@ -69,6 +71,7 @@ int RunBenchEnv(const BenchEnvArgs& args) {
       {"peds", args.peds},
       {"steps", args.steps},
       {"maps", set},
+      {"map_knowledge", global.map_knowledge},
       {"seconds", s},
       {"us_per_env_step_per_thread", 1e6 * s * args.threads / (double(args.steps) * args.envs)},
       {"episodes_finished", episodes}};
@@ -96,8 +99,10 @@ int RunBenchEnv(const BenchEnvArgs& args) {
     std::printf("%s\n", j.dump().c_str());
   } else {
     std::printf(
-        "bench env: %.0f env steps/s (%d envs, %d threads, %d peds, %s maps, %d steps, %.2f s)\n",
-        sps, args.envs, args.threads, args.peds, set.c_str(), args.steps, s);
+        "bench env: %.0f env steps/s (%d envs, %d threads, %d peds, %s maps, %s map knowledge, "
+        "%d steps, %.2f s)\n",
+        sps, args.envs, args.threads, args.peds, set.c_str(), global.map_knowledge.c_str(),
+        args.steps, s);
     if (args.planner != "none")
       std::printf(
           "  replanning %s (%d threads): %lld requests, %lld applied, %lld dropped, "
@@ -127,6 +132,10 @@ void AddBenchEnvCommand(CLI::App* bench, Runner* run) {
   cmd->add_option("--planner-threads", args->planner_threads,
                   "replanner worker threads (default 1)")
       ->check(CLI::Range(1, 256));
+  cmd->add_option("--map-knowledge", args->map_knowledge,
+                  "full (the true map) or observed (a belief from the robot's rays); default: "
+                  "the config's global.map_knowledge")
+      ->check(CLI::IsMember({"full", "observed"}));
   AddConfigArgs(cmd, &args->config);
   cmd->callback([args, run] { *run = [args] { return RunBenchEnv(*args); }; });
 }

@@ -91,16 +91,8 @@ struct RenderArgs {
   double crop_m = -1;
 };
 
-// The world sections plus `global:` (the planners' keys, engine/replanner.h), so `global.ppp.*`
-// overrides reach the picture.
-struct RenderConfig : WorldConfig {
-  GlobalPlannerConfig global;
-  template <class V>
-  void Visit(V& v) {
-    WorldConfig::Visit(v);
-    v.Field("global", global);
-  }
-};
+// The world sections, `global:` among them, so `global.ppp.*` overrides reach the picture.
+using RenderConfig = WorldConfig;
 
 double PolylineLength(const std::vector<WorldPoint>& line) {
   double length = 0;

@@ -68,7 +68,7 @@ WorldConfig LoadWorldConfig(const std::string& path, const std::vector<std::stri
   if (HasAny(root, {"learner", "replay", "train", "checkpoint", "validation"}))
     return ConfigFromYaml<TrainConfig>(root);
   if (HasAny(root, {"eval"})) return ResolveEvalConfig(ConfigFromYaml<EvalRunConfig>(root)).config;
-  if (HasAny(root, {"global", "dwa"})) return ConfigFromYaml<EvalRunConfig>(root);
+  if (HasAny(root, {"dwa"})) return ConfigFromYaml<EvalRunConfig>(root);
   return ConfigFromYaml<WorldConfig>(root);
 }
 

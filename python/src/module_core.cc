@@ -51,6 +51,8 @@ struct FinalInfo {
         clamped_actions(n),
         peds(n),
         env(n),
+        replans(n),
+        discovery_replans(n),
         path_length_m(n),
         geodesic_m(n),
         min_ped_dist_m(n),
@@ -64,10 +66,26 @@ struct FinalInfo {
     Clear();
   }
   void Clear() {
-    for (pyb::array* a : std::initializer_list<pyb::array*>{
-             &mask, &success, &collision, &timeout, &broken, &coop, &steps, &psv_steps,
-             &wall_contacts, &random_actions, &clamped_actions, &peds, &env, &path_length_m,
-             &geodesic_m, &min_ped_dist_m, &seed, &index})
+    for (pyb::array* a : std::initializer_list<pyb::array*>{&mask,
+                                                            &success,
+                                                            &collision,
+                                                            &timeout,
+                                                            &broken,
+                                                            &coop,
+                                                            &steps,
+                                                            &psv_steps,
+                                                            &wall_contacts,
+                                                            &random_actions,
+                                                            &clamped_actions,
+                                                            &peds,
+                                                            &env,
+                                                            &path_length_m,
+                                                            &geodesic_m,
+                                                            &min_ped_dist_m,
+                                                            &replans,
+                                                            &discovery_replans,
+                                                            &seed,
+                                                            &index})
       std::memset(a->mutable_data(), 0, size_t(a->nbytes()));
     for (auto& [name, a] : social) std::memset(a.mutable_data(), 0, size_t(a.nbytes()));
     for (ssize_t i = 0; i < scene.size(); ++i) Scene(i, pyb::str(""));
@@ -96,6 +114,8 @@ struct FinalInfo {
     path_length_m.mutable_at(e) = r.path_length_m;
     geodesic_m.mutable_at(e) = r.geodesic_m;
     min_ped_dist_m.mutable_at(e) = r.num_peds > 0 ? r.min_ped_dist_m : -1.0;
+    replans.mutable_at(e) = r.replans;
+    discovery_replans.mutable_at(e) = r.discovery_replans;
     seed.mutable_at(e) = r.seed;
     index.mutable_at(e) = r.index;
     size_t k = 0;
@@ -129,11 +149,14 @@ struct FinalInfo {
     put("path_length_m", path_length_m);
     put("geodesic_m", geodesic_m);
     put("min_ped_dist_m", min_ped_dist_m);
+    put("replans", replans);
+    put("discovery_replans", discovery_replans);
     for (const auto& [name, a] : social) put(name.c_str(), a);
     return d;
   }
   pyb::array_t<bool> mask, success, collision, timeout, broken, coop;
-  pyb::array_t<int32_t> steps, psv_steps, wall_contacts, random_actions, clamped_actions, peds, env;
+  pyb::array_t<int32_t> steps, psv_steps, wall_contacts, random_actions, clamped_actions, peds, env,
+      replans, discovery_replans;
   pyb::array_t<double> path_length_m, geodesic_m, min_ped_dist_m;
   pyb::array_t<uint64_t> seed, index;
   pyb::array scene;
