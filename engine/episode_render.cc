@@ -111,11 +111,18 @@ EpisodeView LoadEpisodeView(const h5::File& file, int episode, const std::string
   v.range_m = AttrOr(file, "sensor_range_m", 5);
   v.num_rays = file.HasAttr("sensor_num_rays") ? int(file.IntAttr("sensor_num_rays")) : 80;
   v.ppp = global == "ppp";
-  if (v.ppp && file.HasAttr("config")) {
-    // The run's own PPP values (its config as eval resolved it), else the defaults.
+  v.sensor.fov_deg = v.fov_deg;
+  v.sensor.range_m = v.range_m;
+  v.sensor.num_rays = v.num_rays;
+  if (file.HasAttr("config")) {
+    // The run's own PPP values, sensor and map knowledge (its config as eval resolved it),
+    // else the defaults.
     try {
-      v.ppp_config =
-          ConfigFromYaml<EvalRunConfig>(YAML::Load(file.StringAttr("config"))).global.ppp;
+      const EvalRunConfig config =
+          ConfigFromYaml<EvalRunConfig>(YAML::Load(file.StringAttr("config")));
+      v.ppp_config = config.global.ppp;
+      v.observed = config.global.observed();
+      v.sensor = config.sensor;
     } catch (const std::exception&) {
     }
   }
@@ -128,8 +135,15 @@ EpisodePainter::EpisodePainter(const EpisodeView& view, int px_per_cell)
     : v_(view),
       inflated_(InflatedFreeMask(view.grid, view.inflation_radius_m)),
       base_(view.grid, KnownWindow(view.grid, 10), px_per_cell == 0 ? 4 : px_per_cell),
-      frame_(base_) {
+      frame_(base_),
+      map_(base_),
+      sensor_(view.sensor) {
   base_.DrawMap(v_.grid, &inflated_);
+  if (v_.observed) {
+    map_ = base_;
+    belief_.Reset(v_.grid, v_.inflation_radius_m, 0);
+    painted_.assign(size_t(v_.grid.size()), kBeliefFree);  // forces the first repaint
+  }
   base_.Marker(v_.robot[0], v_.robot[1], MarkerShape::kSquare, 8, colors::kStart);
   base_.Marker(v_.goal_x, v_.goal_y, MarkerShape::kDiamond, 10, colors::kGoal);
   base_.Ring(v_.goal_x, v_.goal_y, v_.goal_radius_m, colors::kGoal, 1.5);
@@ -162,10 +176,51 @@ void EpisodePainter::DrawPppField(Canvas& c, int t) const {
   }
 }
 
+void EpisodePainter::AdvanceBelief(int t) {
+  if (t < belief_row_) {  // going back: replay from the start
+    belief_.Reset(v_.grid, v_.inflation_radius_m, 0);
+    belief_row_ = -1;
+  }
+  std::vector<RayStop> rays(size_t(sensor_.num_rays()));
+  std::vector<float> radius(size_t(v_.num_peds), float(v_.ped_radius_m));
+  for (int k = belief_row_ + 1; k <= t; ++k) {
+    const float* r = &v_.robot[size_t(k) * 5];
+    const size_t row = size_t(k) * v_.num_peds;
+    std::vector<float> xs(size_t(v_.num_peds)), ys(size_t(v_.num_peds));
+    for (int i = 0; i < v_.num_peds; ++i)
+      xs[size_t(i)] = v_.peds_xy[2 * (row + i)], ys[size_t(i)] = v_.peds_xy[2 * (row + i) + 1];
+    PedView peds{xs.data(),  ys.data(),     nullptr,
+                 nullptr,    radius.data(), v_.num_peds > 0 ? &v_.peds_active[row] : nullptr,
+                 v_.num_peds};
+    SensorOutput out;
+    out.rays = rays.data();
+    out.world_seen = belief_.seen();
+    sensor_.Sense(v_.grid, RobotPose{r[0], r[1], r[2]}, peds, Waypoint{v_.goal_x, v_.goal_y},
+                  nullptr, 0, nullptr, out);
+    belief_.Observe(v_.grid, rays.data(), sensor_.num_rays());
+  }
+  belief_row_ = t;
+  // Unknown: the true map greyed out; seen free: the true map; seen occupied: blue.
+  for (int i = 0; i < v_.grid.size(); ++i) {
+    const uint8_t code = belief_.code(i);
+    if (code == painted_[size_t(i)]) continue;
+    painted_[size_t(i)] = code;
+    const int cx = i % v_.grid.width(), cy = i / v_.grid.width();
+    base_.CopyCell(map_, cx, cy);
+    if (code == kBeliefUnknown) base_.FillCell(cx, cy, colors::kBeliefUnknown, 0.55);
+    if (code == kBeliefOccupied) base_.FillCell(cx, cy, colors::kBeliefWall);
+  }
+}
+
 const Image& EpisodePainter::Frame(int t) {
   t = std::clamp(t, 0, v_.rows - 1);
+  if (v_.observed) AdvanceBelief(t);
   frame_ = base_;  // copy-assignment keeps frame_'s buffer: no allocation per frame
   Canvas& c = frame_;
+  if (v_.observed) {  // the belief's repaints may have covered them
+    c.Marker(v_.robot[0], v_.robot[1], MarkerShape::kSquare, 8, colors::kStart);
+    c.Marker(v_.goal_x, v_.goal_y, MarkerShape::kDiamond, 10, colors::kGoal);
+  }
   const float* r = &v_.robot[size_t(t) * 5];
   const double rx = r[0], ry = r[1], yaw = r[2];
   if (v_.ppp) DrawPppField(c, t);

@@ -10,7 +10,10 @@
 //   - the waypoints in force, the path so far, start and goal, and a step / time counter;
 //   - when PPP plans, its soft cost field of the pedestrians seen in that step (PppGaussian,
 //     with the run's global.ppp values), as a heat ramp;
-//   - on the last frame, the outcome, with a red ring where a collision happened.
+//   - on the last frame, the outcome, with a red ring where a collision happened;
+//   - with global.map_knowledge observed, the robot's belief under the true map: cells no ray
+//     has reached yet greyed out, walls it has seen in blue (replayed from the recorded poses
+//     and pedestrians through the run's sensor, as the env built it).
 // Files written before `peds_visible` was recorded draw every pedestrian as seen.
 #include <filesystem>
 #include <string>
@@ -20,6 +23,8 @@
 #include "engine/render.h"
 #include "envs/global_planner.h"
 #include "envs/grid.h"
+#include "envs/map_belief.h"
+#include "envs/sensor.h"
 
 namespace socnav {
 
@@ -38,6 +43,8 @@ struct EpisodeView {
   int num_rays = 80;
   bool ppp = false;  // the run's global planner is PPP: frames draw its cost field
   PppConfig ppp_config;
+  bool observed = false;  // global.map_knowledge observed: frames draw the belief
+  SensorConfig sensor;    // the run's (for the belief's replay)
   OccupancyGrid grid;
 };
 
@@ -58,9 +65,17 @@ class EpisodePainter {
 
  private:
   void DrawPppField(Canvas& c, int t) const;
+  // Observed: replays the belief up to row t and repaints base_'s cells that changed.
+  void AdvanceBelief(int t);
   const EpisodeView& v_;
   std::vector<uint8_t> inflated_;
   Canvas base_, frame_;
+  // Observed only: the true map untinted, the belief, and the code each cell is painted with.
+  Canvas map_;
+  Sensor sensor_;
+  MapBelief belief_;
+  std::vector<uint8_t> painted_;
+  int belief_row_ = -1;
 };
 
 // Writes the episode as an animation (.gif or .mp4, engine/animation.h) of every `every`-th

@@ -177,6 +177,7 @@ h5::File OpenTrajectoryFile(const fs::path& path, const EvalRunConfig& config,
   file->SetAttr("format", kTrajectoryFormat);
   file->SetAttr("local", config.eval.local);
   file->SetAttr("global", config.global.planner);
+  file->SetAttr("map_knowledge", config.global.map_knowledge);
   file->SetAttr("maps_dir", ResolveMapsDir(config.maps.dir).string());
   file->SetAttr("inflation_radius_m", config.maps.inflation_radius_m);
   file->SetAttr("ped_radius_m", config.orca.radius);

@@ -98,6 +98,16 @@ void Canvas::FillCell(int cx, int cy, Rgb color, double alpha) {
     for (int c = 0; c < scale_; ++c) Blend(col0 + c, row0 + r, color, alpha);
 }
 
+void Canvas::CopyCell(const Canvas& from, int cx, int cy) {
+  cx -= cell_x0_;
+  cy -= cell_y0_;
+  if (cx < 0 || cy < 0 || cx >= grid_width_ || cy >= grid_height_) return;
+  const int row0 = (grid_height_ - 1 - cy) * scale_, col0 = cx * scale_;
+  for (int r = row0; r < std::min(row0 + scale_, image_.height); ++r)
+    for (int c = col0; c < std::min(col0 + scale_, image_.width); ++c)
+      for (int k = 0; k < 3; ++k) image_.at(r, c, k) = from.image_.at(r, c, k);
+}
+
 void Canvas::DrawMap(const OccupancyGrid& grid, const std::vector<uint8_t>* inflated_free) {
   for (int cy = 0; cy < grid.height(); ++cy) {
     for (int cx = 0; cx < grid.width(); ++cx) {

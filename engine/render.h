@@ -29,6 +29,8 @@ inline constexpr Rgb kFree{255, 255, 255};
 inline constexpr Rgb kInflated{250, 214, 165};  // free, but within the inflation radius
 inline constexpr Rgb kOccupied{45, 45, 50};
 inline constexpr Rgb kUnknown{150, 160, 175};
+inline constexpr Rgb kBeliefUnknown{95, 100, 115};  // a cell the robot has not seen (a tint)
+inline constexpr Rgb kBeliefWall{40, 90, 200};      // a wall the robot has seen
 inline constexpr Rgb kPath{40, 100, 220};
 inline constexpr Rgb kWaypoint{10, 50, 150};
 inline constexpr Rgb kStart{20, 160, 60};
@@ -87,6 +89,8 @@ class Canvas {
   void DrawMap(const OccupancyGrid& grid, const std::vector<uint8_t>* inflated_free = nullptr);
   // Blends a cell with `color` (alpha 1: replaces it), e.g. for costmaps.
   void FillCell(int cx, int cy, Rgb color, double alpha = 1.0);
+  // Copies a cell's pixels from `from`, a canvas of the same grid, window and scale.
+  void CopyCell(const Canvas& from, int cx, int cy);
 
   void Disc(double x, double y, double radius_m, Rgb color, double alpha = 1.0);
   void Ring(double x, double y, double radius_m, Rgb color, double width_px = 1.5);

@@ -34,11 +34,12 @@ struct Replanner::Impl {
     GlobalPlanResult result;
     std::atomic<bool> done{false};
     bool outstanding = false;
-    uint64_t serial = 0;     // the env's episode serial at the request
-    int request_step = 0;    // the episode step at the request
-    int retry_step = 0;      // after a fallback: no request before this step of episode `serial`
-    bool discovery = false;  // a newly seen wall on the path triggered the request
-    CostGrid belief;         // map_knowledge observed: the env's belief costs at the request
+    uint64_t serial = 0;        // the env's episode serial at the request
+    int request_step = 0;       // the episode step at the request
+    int retry_step = 0;         // after a fallback: no request before this step ...
+    uint64_t retry_serial = 0;  // ... of this episode (a later episode is not held back)
+    bool discovery = false;     // a newly seen wall on the path triggered the request
+    CostGrid belief;            // map_knowledge observed: the env's belief costs at the request
     Clock::time_point enqueued;
   };
 
@@ -119,6 +120,7 @@ struct Replanner::Impl {
       return;
     }
     ++c.fallbacks;
+    s.retry_serial = s.serial;
     s.retry_step = s.request_step + config.fallback_backoff_steps;
     if (s.result.fallback == PlanFallback::kTooLong)
       ++c.fallback_too_long;
@@ -132,7 +134,8 @@ struct Replanner::Impl {
   // the next waypoints, or (map_knowledge observed) a newly seen wall across the path. True
   // when queued.
   bool MaybeRequest(const BatchEnv& env, int e, Slot& s) {
-    if (s.serial == env.episode_serial(e) && env.episode_steps(e) < s.retry_step) return false;
+    if (s.retry_serial == env.episode_serial(e) && env.episode_steps(e) < s.retry_step)
+      return false;
     // Visible pedestrians: bit i of the mask is crowd slot e * capacity + i + 1.
     const CrowdState& crowd = env.crowd();
     GlobalPlanRequest& req = s.req;

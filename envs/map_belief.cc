@@ -8,7 +8,10 @@
 namespace socnav {
 
 void MapBelief::Reset(const PlanningMap& map, double unknown_cost) {
-  const OccupancyGrid& grid = map.grid;
+  Reset(map.grid, map.inflation_radius_m, unknown_cost);
+}
+
+void MapBelief::Reset(const OccupancyGrid& grid, double inflation_radius_m, double unknown_cost) {
   width_ = grid.width();
   height_ = grid.height();
   unknown_cost_ = float(1.0 + unknown_cost);
@@ -16,7 +19,7 @@ void MapBelief::Reset(const PlanningMap& map, double unknown_cost) {
   bits_.assign(size_t(grid.size()), 0);
   newly_blocked_ = 0;
   // The inflation disc of the planning map (InflatedFreeMask's: centres within the radius).
-  const double r2 = InflationRadiusSquaredCells(map.inflation_radius_m, grid.resolution());
+  const double r2 = InflationRadiusSquaredCells(inflation_radius_m, grid.resolution());
   const int reach = int(std::floor(std::sqrt(r2)));
   disc_dx_.clear();
   disc_dy_.clear();
@@ -55,9 +58,7 @@ void MapBelief::FillCost(CostGrid* out) const {
   out->cost.resize(bits_.size());
   float* cost = out->cost.data();
   for (size_t i = 0; i < bits_.size(); ++i)
-    cost[i] = (bits_[i] & kBeliefBlocked) ? CostGrid::kBlocked
-              : seen_[i]                  ? 1.0f
-                                          : unknown_cost_;
+    cost[i] = (bits_[i] & kBeliefBlocked) ? CostGrid::kBlocked : seen_[i] ? 1.0f : unknown_cost_;
 }
 
 int64_t MapBelief::KnownCells() const {

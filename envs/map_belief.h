@@ -12,10 +12,11 @@
 // Codes: kBeliefUnknown (no ray has entered the cell), kBeliefFree (a ray crossed it),
 // kBeliefOccupied (a ray stopped in it on an occupied world cell). A ray that stops on an
 // unknown world cell (a ROS map's unexplored space) leaves it unknown, since nothing was seen
-// there, but marks it opaque: the sensor reports it as an obstacle, so the planners avoid it. The free cells are marked by the sensor's own traversal of each ray
-// (SensorOutput::world_seen), up to where that ray stopped: the range, a pedestrian's disc (the
-// floor before it was seen), or the first cell that is not free. So the belief only ever marks
-// cells a ray reached, and it agrees with the true map wherever it is known.
+// there, but marks it opaque: the sensor reports it as an obstacle, so the planners avoid it. The
+// free cells are marked by the sensor's own traversal of each ray (SensorOutput::world_seen), up to
+// where that ray stopped: the range, a pedestrian's disc (the floor before it was seen), or the
+// first cell that is not free. So the belief only ever marks cells a ray reached, and it agrees
+// with the true map wherever it is known.
 //
 // The planners' costs follow the PlanningMap's: kBlocked within the map's inflation radius of a
 // seen-occupied cell, 1 on seen-free cells and 1 + unknown_cost on unknown ones (optimistic: an
@@ -45,6 +46,8 @@ class MapBelief {
  public:
   // Every cell unknown, sized to `map`'s grid (buffers reused when they are large enough).
   void Reset(const PlanningMap& map, double unknown_cost);
+  // The same for a bare grid, with the inflation radius of its planning map.
+  void Reset(const OccupancyGrid& grid, double inflation_radius_m, double unknown_cost);
   // For SensorOutput::world_seen: the sensor marks the free cells its rays cross.
   uint8_t* seen() { return seen_.data(); }
   // Marks the cells where the rays of the same observation stopped on the world.

@@ -74,6 +74,35 @@ TEST(EpisodePainter, SocialForcePedestriansCarryAWhiteDot) {
   EXPECT_TRUE(Same(PixelAt(EpisodePainter(v, 4).Frame(0), px(2.5), py(1.0)), colors::kFree));
 }
 
+// global.map_knowledge observed: the robot's belief under the true map, replayed from its poses.
+TEST(EpisodePainter, ObservedRunsGreyOutWhatTheRobotHasNotSeen) {
+  EpisodeView v = OneStep();
+  v.num_peds = 0;
+  v.peds_xy.clear(), v.peds_active.clear(), v.peds_visible.clear();
+  v.observed = true;
+  // Two rows: facing +x, then turned to face -x (the wall at x = 0).
+  v.rows = 2;
+  v.robot = {1.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 3.14159f, 0.0f, 0.0f};
+  EpisodePainter painter(v, 4);
+  auto px = [&](double x) { return int((x + 0.9) / 0.1 * 4) + 2; };
+  auto py = [&](double y) { return int((78 - (y + 0.9) / 0.1) * 4) - 2; };
+  // Walls: cells 10 and 69, world x 0.0 and 5.9 (4.9 m ahead of the robot: in range).
+  const Image first = painter.Frame(0);
+  // Behind the robot, outside its view: the floor and the wall tinted as not seen.
+  const Rgb behind = PixelAt(first, px(0.3), py(1.0)), wall = PixelAt(first, px(0.0), py(1.0));
+  EXPECT_LT(behind.r, 200);
+  EXPECT_FALSE(Same(wall, colors::kBeliefWall));
+  // Turned round: what it saw first, now behind it, shows as seen: the far wall blue, the
+  // floor before it free; the wall now ahead is seen as well (blue under the view's tint).
+  const Image second = painter.Frame(1);
+  EXPECT_TRUE(Same(PixelAt(second, px(5.9), py(1.0)), colors::kBeliefWall));
+  EXPECT_TRUE(Same(PixelAt(second, px(3.0), py(1.3)), colors::kFree));
+  const Rgb near_wall = PixelAt(second, px(0.0), py(1.3));
+  EXPECT_GT(near_wall.b, near_wall.r + 40);
+  // Going back replays the belief from the start: the near wall is unseen again.
+  EXPECT_TRUE(Same(PixelAt(painter.Frame(0), px(0.0), py(1.0)), wall));
+}
+
 TEST(EpisodePainter, LastFrameMarksTheCollision) {
   const EpisodeView v = OneStep();
   const Image im = EpisodePainter(v, 4).Frame(0);

@@ -225,6 +225,32 @@ TEST(EvalRun, ByteIdenticalTwiceAndIndependentOfEnvsAndThreads) {
   }
 }
 
+// With global planners that fall back (a pedestrian in a doorway), on the true map and on the
+// robot's belief: a slot's next episode is not held back by its last one's fallback backoff,
+// so the records do not depend on how many slots share the work.
+TEST(EvalRun, ReplanningIndependentOfEnvs) {
+  const fs::path dir = testing::TempDir("eval_det_replan");
+  for (const char* knowledge : {"full", "observed"}) {
+    EvalRunConfig c = SmallConfig();
+    c.eval.scenes = {"Rs", "proc:5:16"};
+    c.maps.dir = testing::IgibsonMapsDir().string();
+    if (c.maps.dir.empty()) c.eval.scenes = {"proc:4:16", "proc:5:16"};
+    c.eval.peds = {8};
+    c.eval.episodes = 12;
+    c.episode.max_steps = 200;
+    c.episode.max_path_m = 12;
+    c.global.planner = "astar";
+    c.global.map_knowledge = knowledge;
+    c.global.fallback_backoff_steps = 50;
+    c.eval.num_envs = 1;
+    ASSERT_TRUE(RunEval(c, Quiet(dir / knowledge / "one")).complete);
+    c.eval.num_envs = 16;
+    ASSERT_TRUE(RunEval(c, Quiet(dir / knowledge / "many")).complete);
+    const std::string one = Read(dir / knowledge / "one" / "episodes.csv");
+    EXPECT_EQ(one, Read(dir / knowledge / "many" / "episodes.csv")) << knowledge;
+  }
+}
+
 TEST(EvalRun, ResumeAfterInterruptionGivesTheSameFiles) {
   const fs::path dir = testing::TempDir("eval_resume");
   EvalRunConfig c = SmallConfig();

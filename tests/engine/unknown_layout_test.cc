@@ -70,8 +70,7 @@ DeadEndRun RunDeadEnd(const std::string& map, const std::string& knowledge) {
   EpisodeKey key;
   for (key.index = 0; key.index < 500; ++key.index) {
     env.ResetEnv(0, key);
-    if (env.robot(0).x < 2.2 && env.robot(0).y < 2.6 && env.goal(0).x > 13.8 &&
-        env.goal(0).y < 2.6)
+    if (env.robot(0).x < 2.2 && env.robot(0).y < 2.6 && env.goal(0).x > 13.8 && env.goal(0).y < 2.6)
       break;
   }
   EXPECT_LT(key.index, 500u) << "no episode from B's foot to D's";
@@ -111,8 +110,8 @@ TEST(UnknownLayout, ObservedDiscoversTheDeadEndAndReplansWhereFullNeverEntersIt)
 }
 
 // Poses and records of a few observed episodes: the same whatever the thread count.
-std::vector<double> ObservedTrace(const std::vector<std::string>& maps, int threads,
-                                  int* discovery, int64_t* known) {
+std::vector<double> ObservedTrace(const std::vector<std::string>& maps, int threads, int* discovery,
+                                  int64_t* known) {
   WorldConfig world;
   world.env.threads = threads;
   world.env.seed = 5;

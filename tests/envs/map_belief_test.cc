@@ -92,8 +92,7 @@ TEST(MapBelief, MarksOnlyCellsARayReachedAndAgreesWithTheMap) {
     }
     auto reached = [&](int i) {
       for (int r = 0; r < sensor.num_rays(); ++r)
-        if (Enters(map.grid, pose, dirs[2 * r], dirs[2 * r + 1], o.rays[size_t(r)], i))
-          return true;
+        if (Enters(map.grid, pose, dirs[2 * r], dirs[2 * r + 1], o.rays[size_t(r)], i)) return true;
       return false;
     };
     int marked = 0;

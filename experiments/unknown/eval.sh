@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# What not knowing the layout costs (issue 31): every planner on Table I's test split with the
+# map known (global.map_knowledge full, the protocol) and with only what the robot has seen
+# (observed), each evaluation kept as experiments/results/unknown/eval/<knowledge>/<row>/
+# summary.json (a kept one is not rerun), then table.md / table.json (table.py).
+#
+#   bash experiments/unknown/eval.sh [--socnav BIN] [--jobs N]
+set -euo pipefail
+root="$(cd "$(dirname "$0")/../.." && pwd)"
+socnav="$root/build/apps/socnav/socnav" jobs=1
+while (($#)); do
+  case "$1" in
+    --socnav) socnav="$2"; shift 2 ;;
+    --jobs) jobs="$2"; shift 2 ;;
+    *) echo "unknown/eval.sh: unknown option '$1'" >&2; exit 2 ;;
+  esac
+done
+cd "$root"
+export OPENBLAS_NUM_THREADS=1
+res=experiments/results/unknown
+t1=experiments/results/table1/policies
+gen=experiments/results/general/policies
+
+# row name, local planner, global planner
+rows=(straight-astar:straight:astar straight-ppp:straight:ppp dwa-astar:dwa:astar dwa-ppp:dwa:ppp)
+for s in 0 1 2; do rows+=("rrl-ppp-s$s-ppp:sac:$t1/rrl-ppp-s$s.ckpt:ppp"); done
+for s in 0 1 2; do rows+=("general-s$s-ppp:sac:$gen/general-s$s.ckpt:ppp"); done
+# The preset trained on observed layouts (configs/train/general_observed.yaml), when exported.
+for p in "$res"/policies/observed-s*.ckpt; do
+  [ -e "$p" ] && rows+=("$(basename "$p" .ckpt)-ppp:sac:$p:ppp")
+done
+
+eval_one() {  # knowledge row local global
+  local dir="$res/eval/$1/$2"
+  [ -f "$dir/summary.json" ] && return 0
+  local tmp="runs/unknown-eval/$1/$2"
+  rm -rf "$tmp"
+  "$socnav" eval configs/eval/table1.yaml --local "$3" --global "$4" \
+    "global.map_knowledge=$1" --out "$tmp" >/dev/null
+  mkdir -p "$dir"
+  cp "$tmp/summary.json" "$dir/summary.json.tmp" && mv "$dir/summary.json.tmp" "$dir/summary.json"
+  echo "unknown: $1 $2 $(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['pooled']['sr'])" "$dir/summary.json")"
+}
+
+for row in "${rows[@]}"; do
+  IFS=: read -r name local rest <<<"$row"
+  if [ "$local" = sac ]; then
+    ckpt="${rest%:*}" global="${rest##*:}" local="sac:$ckpt"
+  else
+    global="$rest"
+  fi
+  for knowledge in full observed; do
+    eval_one "$knowledge" "$name" "$local" "$global" &
+    while (($(jobs -rp | wc -l) >= jobs)); do wait -n; done
+  done
+done
+wait
+/usr/bin/python3 experiments/unknown/table.py "$res"
