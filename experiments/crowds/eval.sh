@@ -7,17 +7,7 @@
 #
 #   bash experiments/crowds/eval.sh [--socnav BIN] [--jobs N]
 set -euo pipefail
-root="$(cd "$(dirname "$0")/../.." && pwd)"
-socnav="$root/build/apps/socnav/socnav" jobs=1
-while (($#)); do
-  case "$1" in
-    --socnav) socnav="$2"; shift 2 ;;
-    --jobs) jobs="$2"; shift 2 ;;
-    *) echo "crowds/eval.sh: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
-cd "$root"
-export OPENBLAS_NUM_THREADS=1
+source "$(dirname "$0")/../eval_args.sh" "$@"
 res=experiments/results/crowds
 mkdir -p "$res/eval"
 

@@ -7,17 +7,9 @@
 #
 #   bash experiments/general/eval.sh [--socnav BIN] [--jobs N]
 set -euo pipefail
-root="$(cd "$(dirname "$0")/../.." && pwd)"
-socnav="$root/build/apps/socnav/socnav" jobs=1
-while (($#)); do
-  case "$1" in
-    --socnav) socnav="$2"; shift 2 ;;
-    --jobs) jobs="$2"; shift 2 ;;
-    *) echo "general/eval.sh: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
-cd "$root"  # configs/eval/unseen.yaml names the Willow map relative to the repository root
-export OPENBLAS_NUM_THREADS=1
+# configs/eval/unseen.yaml names the Willow map relative to the repository root (the working
+# folder eval_args.sh sets).
+source "$(dirname "$0")/../eval_args.sh" "$@"
 res=experiments/results/general
 t1=experiments/results/table1/policies
 sweep=experiments/sweeps/rrl-memory-lr-ratio/policies

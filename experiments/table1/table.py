@@ -82,6 +82,11 @@ def figures(summary):
         # The guidelines' metrics (envs/social_metrics.h), where the summary has them (binaries
         # since issue 32; the committed Table I summaries predate them).
         "social": pooled.get("social"),
+        # What the robot knew of the map (global.map_knowledge) and its global planning:
+        # replans, discovery replans, path against the full-knowledge path (binaries since
+        # issue 31; older summaries: null).
+        "map_knowledge": summary.get("map_knowledge"),
+        "planning": pooled.get("planning"),
     }
 
 

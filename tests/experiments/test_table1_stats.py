@@ -92,6 +92,9 @@ def test_the_json_carries_the_social_metrics_of_summaries_that_have_them(tmp_pat
         d.mkdir(parents=True)
         with_social = summary(80, 1.0, 10)
         with_social["pooled"]["social"] = {"spl": spl, "min_ttc_s": 3.0}
+        with_social["map_knowledge"] = "observed"
+        with_social["pooled"]["planning"] = {"replans": 2.0, "discovery_replans": 1.0,
+                                             "path_ratio": (1.1, 1.2, 1.3)[s]}
         (d / "summary.json").write_text(json.dumps(with_social))
     (ev / "dwa").mkdir()
     (ev / "dwa" / "summary.json").write_text(json.dumps(summary(70, 0.5, 0)))
@@ -101,3 +104,6 @@ def test_the_json_carries_the_social_metrics_of_summaries_that_have_them(tmp_pat
     rows = json.loads((out / "table1.json").read_text())["rows"]
     assert [r["social"]["spl"] for r in rows["rrl"]["runs"]] == [0.8, 0.7, 0.9]
     assert rows["dwa"]["runs"][0]["social"] is None  # an older summary: none, not zeros
+    assert [r["planning"]["path_ratio"] for r in rows["rrl"]["runs"]] == [1.1, 1.2, 1.3]
+    assert rows["rrl"]["runs"][0]["map_knowledge"] == "observed"
+    assert rows["dwa"]["runs"][0]["planning"] is None
