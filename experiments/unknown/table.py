@@ -93,15 +93,15 @@ def main(results):
             f"{cell(e['full_co'])} | {cell(e['observed_co'])} | {cell(e['full_to'])} | "
             f"{cell(e['observed_to'])} | {cell(e['full_path_ratio'], 3)} | "
             f"{cell(e['observed_path_ratio'], 3)} | {cell(e['observed_discovery_replans'])} |")
-    tmp = os.path.join(results, "table.md.tmp")
-    with open(tmp, "w") as f:
-        f.write("\n".join(lines) + "\n")
-    os.replace(tmp, os.path.join(results, "table.md"))
-    tmp = os.path.join(results, "table.json.tmp")
-    with open(tmp, "w") as f:
-        json.dump(table, f, indent=1, sort_keys=True)
-    os.replace(tmp, os.path.join(results, "table.json"))
-
+    # Each file whole or not at all: written beside, then renamed.
+    outputs = {"table.md": "\n".join(lines) + "\n",
+               "table.json": json.dumps(table, indent=1, sort_keys=True) + "\n"}
+    for name, text in outputs.items():
+        path = os.path.join(results, name)
+        with open(path + ".tmp", "w") as f:
+            f.write(text)
+        os.replace(path + ".tmp", path)
+    print("\n".join(lines))
 
 if __name__ == "__main__":
     if len(sys.argv) != 2:
