@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "envs/grid_ops.h"
+#include "envs/map_belief.h"
 #include "envs/map_loaders.h"
 #include "envs/sensor.h"
 
@@ -70,8 +71,12 @@ Scenes MakeScenes(OccupancyGrid grid, int peds, int count = 512) {
   return s;
 }
 
-void RunSense(benchmark::State& state, const Scenes& s, bool maps = true) {
+// belief: also a map belief (global.map_knowledge observed) marked by the rays, as the env does.
+void RunSense(benchmark::State& state, const Scenes& s, bool maps = true, bool belief = false) {
   const Sensor sensor(SensorConfig{});
+  MapBelief map_belief;
+  std::vector<RayStop> rays(size_t(sensor.num_rays()));
+  if (belief) map_belief.Reset(s.grid, 0.25, 0.25);
   const int n = sensor.map_cells();
   std::vector<uint8_t> local(n * n), ped(n * n);
   std::vector<float> vec(kVectorObsSize);
@@ -90,9 +95,11 @@ void RunSense(benchmark::State& state, const Scenes& s, bool maps = true) {
                        s.radius.data() + p0,
                        s.active.data() + p0,
                        s.peds};
-    const SensorResult r = sensor.Sense(
-        s.grid, s.poses[i], view, goal, wps, 3, act,
-        {maps ? local.data() : nullptr, maps ? ped.data() : nullptr, vec.data(), nullptr});
+    SensorOutput out{maps ? local.data() : nullptr, maps ? ped.data() : nullptr, vec.data(),
+                     nullptr};
+    if (belief) out.rays = rays.data(), out.world_seen = map_belief.seen();
+    const SensorResult r = sensor.Sense(s.grid, s.poses[i], view, goal, wps, 3, act, out);
+    if (belief) map_belief.Observe(s.grid, rays.data(), sensor.num_rays());
     visible += r.num_visible;
     benchmark::DoNotOptimize(local.data());
     benchmark::DoNotOptimize(ped.data());
@@ -123,6 +130,18 @@ void BM_SenseIgibson(benchmark::State& state) {
   RunSense(state, s);
 }
 BENCHMARK(BM_SenseIgibson)->Unit(benchmark::kMicrosecond);
+
+// The same observations with the map belief marked (issue 31: a few us at most on top).
+void BM_SenseIgibsonObserved(benchmark::State& state) {
+  static const std::filesystem::path dir = ResolveMapsDir("");
+  if (!std::filesystem::exists(dir / "Beechwood_0.png")) {
+    state.SkipWithError("no iGibson maps");
+    return;
+  }
+  static const Scenes s = MakeScenes(LoadMap("Beechwood_0", dir), 5);
+  RunSense(state, s, true, true);
+}
+BENCHMARK(BM_SenseIgibsonObserved)->Unit(benchmark::kMicrosecond);
 
 // Visibility and the vector part only (no ego maps): what the world traversal costs.
 void BM_SenseVisibilityOnly(benchmark::State& state) {
