@@ -28,6 +28,12 @@ void CheckWorldConfig(const WorldConfig& config) {
   if (config.crowd.peds_min > config.crowd.peds_max)
     throw ConfigError("config: crowd.peds_min (" + std::to_string(config.crowd.peds_min) +
                       ") is above crowd.peds_max (" + std::to_string(config.crowd.peds_max) + ")");
+  const int aside = config.crowd.StepAsideAfterSteps(config.orca.dt);
+  if (aside >= config.crowd.stuck_steps)
+    throw ConfigError(
+        "config: crowd.step_aside_after_s (" + std::to_string(config.crowd.step_aside_after_s) +
+        " s) must be shorter than crowd.stuck_steps (" + std::to_string(config.crowd.stuck_steps) +
+        " steps), after which a pedestrian gives up its goal instead");
 }
 
 BatchEnv::BatchEnv(const WorldConfig& config, int num_envs) : BatchEnv(config, num_envs, {}) {}

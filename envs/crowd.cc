@@ -65,7 +65,9 @@ PedPaths::PedPaths(int num_envs, int capacity_)
       anchor_y(size_t(num_envs) * capacity_),
       goals_assigned(size_t(num_envs) * capacity_),
       waiter(size_t(num_envs) * capacity_),
-      wait_steps(size_t(num_envs) * capacity_) {}
+      wait_steps(size_t(num_envs) * capacity_),
+      aside_steps(size_t(num_envs) * capacity_),
+      asides(size_t(num_envs) * capacity_) {}
 
 void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const CrowdConfig& crowd,
                 const OrcaConfig& orca, int env, int num_peds, bool cooperative, double robot_x,
@@ -117,12 +119,16 @@ void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const 
     // Drawn only when the feature is on, so the protocol's crowd stream is untouched.
     paths.waiter[state.Slot(env, i)] = crowd.wait_share > 0 && rng.Uniform(0, 1) < crowd.wait_share;
     paths.wait_steps[state.Slot(env, i)] = 0;
+    paths.aside_steps[state.Slot(env, i)] = 0;
+    paths.asides[state.Slot(env, i)] = 0;
     AssignGoal(spawn_map, crowd, state.Slot(env, i), rng, planner, state, paths);
   }
   for (int i = num_peds + 1; i < cap; ++i) {
     paths.wp_count[state.Slot(env, i)] = 0;
     paths.waiter[state.Slot(env, i)] = 0;
     paths.wait_steps[state.Slot(env, i)] = 0;
+    paths.aside_steps[state.Slot(env, i)] = 0;
+    paths.asides[state.Slot(env, i)] = 0;
   }
 }
 
@@ -138,6 +144,12 @@ void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state,
     const float dx = paths.wp_x[k] - state.px[s], dy = paths.wp_y[k] - state.py[s];
     const float d = std::sqrt(dx * dx + dy * dy);
     if (d < 1e-6f) continue;
+    if (paths.aside_steps[s] > 0) {
+      // Stepping aside: to its right of the way it wants to go, at half speed.
+      state.pref_vx[s] = dy / d * 0.5f * pref;
+      state.pref_vy[s] = -dx / d * 0.5f * pref;
+      continue;
+    }
     // Full preferred speed, but do not overshoot the waypoint within one step.
     const float speed = std::min(pref, d / float(orca.dt));
     state.pref_vx[s] = dx / d * speed;
@@ -151,9 +163,12 @@ void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, con
   const float progress =
       float(crowd.stuck_steps * crowd.stuck_fraction * orca.pref_speed * orca.dt);
   const float goal_r2 = float(crowd.goal_radius_m * crowd.goal_radius_m);
+  const int aside_after = crowd.StepAsideAfterSteps(orca.dt);
+  const int aside_for = std::max(1, int(std::lround(crowd.step_aside_for_s / orca.dt)));
   for (int i = 1; i < state.capacity(); ++i) {
     const int s = state.Slot(env, i);
     if (!state.active[s]) continue;
+    if (paths.aside_steps[s] > 0) --paths.aside_steps[s];
     if (paths.wait_steps[s] > 0) {
       // Standing at its goal (no waypoint left: SetPreferredVelocities gives it no speed); the
       // next goal when the time is up, a fresh no-progress window then.
@@ -173,6 +188,11 @@ void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, con
       paths.anchor_y[s] = state.py[s];
     } else {
       ++paths.stuck[s];
+      // Held up for a while: give way once in this no-progress window.
+      if (aside_after > 0 && paths.stuck[s] == aside_after) {
+        paths.aside_steps[s] = int16_t(std::min(aside_for, 30000));
+        ++paths.asides[s];
+      }
     }
     // Advance past reached waypoints.
     while (paths.wp_next[s] < paths.wp_count[s]) {

@@ -11,6 +11,8 @@
 // Pedestrians plan on their own map, inflated by path_inflation_m (their ORCA radius plus a
 // margin): ORCA keeps an agent `radius` away from wall segments, so a path through a gap
 // narrower than its diameter would only get it stuck.
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -45,6 +47,13 @@ struct CrowdConfig {
   double wait_share = 0.0;
   double wait_min_s = 2.0;
   double wait_max_s = 8.0;
+  // Giving way (not in the protocol; 0: off): a pedestrian that has made no progress for
+  // step_aside_after_s (the stuck window's measure) steps aside, as people do in a stand-off:
+  // for step_aside_for_s its preferred velocity turns 90 degrees to its right, at half its
+  // preferred speed, then it walks on toward its waypoint. Before stuck_steps runs out, so it
+  // tries this before it gives up on its goal. Both models honour it.
+  double step_aside_after_s = 0.0;
+  double step_aside_for_s = 1.0;
   template <class V>
   void Visit(V& v) {
     v.Field("peds_min", peds_min, Range{0, 62});
@@ -62,6 +71,12 @@ struct CrowdConfig {
     v.Field("wait_share", wait_share, Range{0.0, 1.0});
     v.Field("wait_min_s", wait_min_s, Range{0.0, 600.0});
     v.Field("wait_max_s", wait_max_s, Range{0.0, 600.0});
+    v.Field("step_aside_after_s", step_aside_after_s, Range{0.0, 600.0});
+    v.Field("step_aside_for_s", step_aside_for_s, Range{0.0, 600.0});
+  }
+  // crowd.step_aside_after_s in steps of dt (0: off).
+  int StepAsideAfterSteps(double dt) const {
+    return step_aside_after_s > 0 ? std::max(1, int(std::lround(step_aside_after_s / dt))) : 0;
   }
 };
 
@@ -81,6 +96,10 @@ struct PedPaths {
   // stand there (0: walking).
   std::vector<uint8_t> waiter;
   std::vector<int32_t> wait_steps;
+  // crowd.step_aside_after_s: steps it has still to walk aside (0: on its path), and how
+  // often it has stepped aside this episode.
+  std::vector<int16_t> aside_steps;
+  std::vector<int32_t> asides;
 };
 
 // Places `num_peds` pedestrians on free cells of `ped_map` that lie in the robot's component of
@@ -91,7 +110,8 @@ void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const 
                 double robot_y, Rng& rng, AStarPlanner& planner, CrowdState& state,
                 PedPaths& paths);
 
-// Preferred velocities toward each pedestrian's next path waypoint.
+// Preferred velocities toward each pedestrian's next path waypoint (turned to its right while it
+// steps aside).
 void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state,
                             const PedPaths& paths);
 

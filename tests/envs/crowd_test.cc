@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "envs/batch_env.h"
 #include "envs/map_loaders.h"
 
 namespace socnav {
@@ -137,6 +138,56 @@ TEST_F(CrowdFixture, SlowWalkerIsNotStuck) {
     UpdateOne();
   }
   EXPECT_EQ(one_paths.goals_assigned[1], before);
+}
+
+// crowd.step_aside_after_s: a pedestrian held up steps to its right for step_aside_for_s, at half
+// its preferred speed, then heads for its waypoint again; before stuck_steps would give up.
+TEST_F(CrowdFixture, HeldUpPedestrianStepsAsideThenWalksOn) {
+  crowd.step_aside_after_s = 1.0;  // 10 steps
+  crowd.step_aside_for_s = 0.5;    // 5 steps
+  SpawnOne();
+  // The next waypoint 5 m along +x, far enough that it is not reached.
+  one_paths.wp_x[1 * PedPaths::kMaxWaypoints] = one_state.px[1] + 5.f;
+  one_paths.wp_y[1 * PedPaths::kMaxWaypoints] = one_state.py[1];
+  one_paths.wp_count[1] = 1;
+  one_paths.wp_next[1] = 0;
+  const int goals = one_paths.goals_assigned[1];
+  auto pref = [&] {
+    SetPreferredVelocities(orca, 0, one_state, one_paths);
+    return std::pair<float, float>{one_state.pref_vx[1], one_state.pref_vy[1]};
+  };
+  EXPECT_GT(pref().first, 0.f);             // walking along +x
+  for (int t = 0; t < 9; ++t) UpdateOne();  // held in place
+  EXPECT_EQ(one_paths.asides[1], 0);
+  EXPECT_GT(pref().first, 0.f);
+  UpdateOne();
+  EXPECT_EQ(one_paths.asides[1], 1);
+  const auto [ax, ay] = pref();
+  EXPECT_NEAR(ax, 0.f, 1e-6);  // to its right of +x: -y, at half speed
+  EXPECT_NEAR(ay, -0.5f * float(orca.pref_speed), 1e-6);
+  for (int t = 0; t < 5; ++t) UpdateOne();
+  EXPECT_GT(pref().first, 0.f);  // on its way again
+  EXPECT_NEAR(pref().second, 0.f, 1e-6);
+  EXPECT_EQ(one_paths.asides[1], 1);  // once per no-progress window
+  EXPECT_EQ(one_paths.goals_assigned[1], goals);
+  // Still held: stuck_steps gives up on the goal as before.
+  for (int t = 15; t < crowd.stuck_steps; ++t) UpdateOne();
+  EXPECT_EQ(one_paths.goals_assigned[1], goals + 1);
+}
+
+TEST(StepAside, MustComeBeforeTheStuckLimit) {
+  WorldConfig c;
+  c.crowd.step_aside_after_s = 1.9;  // 19 of the 20 stuck steps: fine
+  EXPECT_NO_THROW(CheckWorldConfig(c));
+  c.crowd.step_aside_after_s = 2.0;
+  EXPECT_THROW(CheckWorldConfig(c), ConfigError);
+}
+
+TEST_F(CrowdFixture, StepAsideIsOffByDefault) {
+  SpawnOne();
+  for (int t = 0; t < 3 * crowd.stuck_steps; ++t) UpdateOne();
+  EXPECT_EQ(one_paths.asides[1], 0);
+  EXPECT_EQ(one_paths.aside_steps[1], 0);
 }
 
 }  // namespace
