@@ -93,6 +93,12 @@ class VectorEnv:
         """The actions socnav's trivial policies ("straight", "random") take now, float32[N, 2]."""
         return self._env.trivial_actions(policy, seed)
 
+    def belief(self, env):
+        """With global.map_knowledge observed, what env's robot has seen of its map this episode:
+        uint8[height, width] in the map's cells (row = cell y), 0 unknown, 1 seen free, 2 seen
+        occupied. None with full knowledge."""
+        return self._env.belief(env)
+
     def close(self, **kwargs):
         self._env.close()
 

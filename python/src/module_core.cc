@@ -245,6 +245,23 @@ class PyBatchEnv {
     return out;
   }
 
+  // global.map_knowledge observed: env's belief of its map, uint8[height, width] (row = cell y)
+  // with 0 unknown, 1 seen free, 2 seen occupied; None with full knowledge.
+  pyb::object Belief(int e) {
+    CheckOpen();
+    if (!was_reset_) throw UsageError("belief: call reset() first");
+    if (e < 0 || e >= num_envs_)
+      throw UsageError("belief: env " + std::to_string(e) + " is not in 0.." +
+                       std::to_string(num_envs_ - 1));
+    std::lock_guard<std::mutex> lock(mu_);
+    const MapBelief* b = env_->belief(e);
+    if (!b) return pyb::none();
+    pyb::array_t<uint8_t> codes({ssize_t(b->height()), ssize_t(b->width())});
+    uint8_t* out = codes.mutable_data();
+    for (int i = 0; i < b->width() * b->height(); ++i) out[i] = b->code(i);
+    return std::move(codes);
+  }
+
   void Close() {
     std::lock_guard<std::mutex> lock(mu_);
     env_.reset();  // views still hold it; it goes with the last of them
@@ -398,6 +415,7 @@ PYBIND11_MODULE(_core, m) {
            pyb::arg("mask") = pyb::none())
       .def("step", &PyBatchEnv::Step, pyb::arg("actions"))
       .def("trivial_actions", &PyBatchEnv::TrivialActions, pyb::arg("policy"), pyb::arg("seed") = 0)
+      .def("belief", &PyBatchEnv::Belief, pyb::arg("env"))
       .def("close", &PyBatchEnv::Close)
       .def_property_readonly("closed", &PyBatchEnv::closed)
       .def_property_readonly("num_envs", &PyBatchEnv::num_envs)

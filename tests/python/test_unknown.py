@@ -23,6 +23,24 @@ def test_observed_waypoints_differ_from_the_known_maps_and_the_rest_is_the_same(
     assert not np.array_equal(full[:, 2:12], observed[:, 2:12])
 
 
+def test_belief_grows_as_the_robot_looks_around():
+    # No pedestrians, so no collision ends the episode (and resets the belief) while it turns.
+    overrides = dict(SMALL, **{"global.map_knowledge": "observed", "crowd.peds_min": 0,
+                               "crowd.peds_max": 0})
+    with socnav.VectorEnv(num_envs=2, threads=1, overrides=overrides) as env:
+        env.reset(seed=3)
+        first = env.belief(0)
+        assert first.dtype == np.uint8 and set(np.unique(first)) <= {0, 1, 2}
+        seen = (first > 0).sum()
+        assert seen > 0
+        for _ in range(20):
+            env.step(np.tile(np.array([[0.0, 1.0]], np.float32), (2, 1)))  # turn on the spot
+        assert (env.belief(0) > 0).sum() > seen
+    with socnav.VectorEnv(num_envs=1, threads=1, overrides=SMALL) as env:
+        env.reset(seed=3)
+        assert env.belief(0) is None
+
+
 def test_evaluate_reports_the_planning_block(tmp_path):
     res = {}
     for knowledge in ("full", "observed"):
