@@ -26,6 +26,28 @@ double Percentile(const std::vector<double>& sorted, double q) {
 
 }  // namespace
 
+void SnapshotRequest(const BatchEnv& env, int e, GlobalPlanRequest* req) {
+  // Visible pedestrians: bit i of the mask is crowd slot e * capacity + i + 1.
+  const CrowdState& crowd = env.crowd();
+  req->num_peds = 0;
+  uint64_t mask = env.visible_mask(e);
+  while (mask) {
+    const int i = __builtin_ctzll(mask);
+    mask &= mask - 1;
+    const int k = crowd.Slot(e, i + 1);
+    if (i + 1 >= crowd.capacity() || !crowd.active[size_t(k)]) continue;
+    req->AddPed(crowd.px[size_t(k)], crowd.py[size_t(k)], crowd.vx[size_t(k)], crowd.vy[size_t(k)]);
+  }
+  const RobotState& robot = env.robot(e);
+  req->map = &env.map_of(e);
+  req->robot_x = robot.x;
+  req->robot_y = robot.y;
+  req->robot_yaw = robot.yaw;
+  req->goal = env.goal(e);
+  req->remaining_steps = env.config().episode.max_steps - env.episode_steps(e);
+  req->base_cost = nullptr;
+}
+
 struct Replanner::Impl {
   // One env's request and result. While `outstanding`, req and result belong to the worker
   // until `done` is set (release); the main thread reads the result after seeing it (acquire).
@@ -46,7 +68,6 @@ struct Replanner::Impl {
   GlobalPlannerConfig config;
   GlobalPlannerKind kind = GlobalPlannerKind::kNone;
   bool eval = false;
-  int max_steps = 0;
   std::vector<std::unique_ptr<Slot>> slots;
   uint64_t next_version = 0;
 
@@ -136,39 +157,20 @@ struct Replanner::Impl {
   bool MaybeRequest(const BatchEnv& env, int e, Slot& s) {
     if (s.retry_serial == env.episode_serial(e) && env.episode_steps(e) < s.retry_step)
       return false;
-    // Visible pedestrians: bit i of the mask is crowd slot e * capacity + i + 1.
-    const CrowdState& crowd = env.crowd();
     GlobalPlanRequest& req = s.req;
-    req.num_peds = 0;
-    uint64_t mask = env.visible_mask(e);
-    while (mask) {
-      const int i = __builtin_ctzll(mask);
-      mask &= mask - 1;
-      const int k = crowd.Slot(e, i + 1);
-      if (i + 1 >= crowd.capacity() || !crowd.active[size_t(k)]) continue;
-      req.AddPed(crowd.px[size_t(k)], crowd.py[size_t(k)], crowd.vx[size_t(k)],
-                 crowd.vy[size_t(k)]);
-    }
+    SnapshotRequest(env, e, &req);
     const bool discovery = env.path_blocked(e);
     if (!discovery &&
         (req.num_peds == 0 || !ReplanTriggered(config, env.waypoints(e), env.num_waypoints(e),
                                                req.peds.data(), req.num_peds)))
       return false;
     s.discovery = discovery;
-    req.base_cost = nullptr;
     if (const MapBelief* belief = env.belief(e)) {
       // The belief as it is now: the env goes on updating its own while the plan is made.
       // One request per env at a time, so the slot's copy is the worker's until it is done.
       belief->FillCost(&s.belief);
       req.base_cost = &s.belief;
     }
-    const RobotState& robot = env.robot(e);
-    req.map = &env.map_of(e);
-    req.robot_x = robot.x;
-    req.robot_y = robot.y;
-    req.robot_yaw = robot.yaw;
-    req.goal = env.goal(e);
-    req.remaining_steps = max_steps - env.episode_steps(e);
     req.version = ++next_version;
     s.serial = env.episode_serial(e);
     s.request_step = env.episode_steps(e);
@@ -200,7 +202,6 @@ Replanner::Replanner(const GlobalPlannerConfig& config, const BatchEnv& env)
   m.config = config;
   m.kind = ParseGlobalPlannerKind(config.planner);
   m.eval = config.mode == "eval";
-  m.max_steps = env.config().episode.max_steps;
   if (m.kind == GlobalPlannerKind::kNone) return;
   if (env.capacity() - 1 > kMaxPlanPeds)
     throw ConfigError("global planner: " + std::to_string(env.capacity() - 1) +

@@ -37,6 +37,12 @@
 
 namespace socnav {
 
+// What a replan of env e needs, as the replanner snapshots it: the env's map, the robot's pose,
+// the goal, the steps left in the episode and the pedestrians its sensor sees now (their x, y,
+// vx, vy). The belief's costs (global.map_knowledge observed) are left out, being a whole grid:
+// MapBelief::FillCost them into a buffer for req->base_cost when the plan is to be made.
+void SnapshotRequest(const BatchEnv& env, int e, GlobalPlanRequest* req);
+
 // Over the replanner's life. Always requests == applied + fallbacks + stale + awaiting; after
 // Drain() also completed == requests. Every trigger is either a request or refused.
 struct ReplanCounters {

@@ -195,24 +195,17 @@ int RunRenderPlanner(const RenderArgs& args) {
     if (replanner) replanner->Update(env);
   }
 
-  // The replanner's snapshot: the visible pedestrians (bit i: crowd slot i + 1), pose, goal.
+  // The replanner's snapshot (with the belief's costs when the layout is only observed).
   const PlanningMap& planning = env.map_of(0);
   const OccupancyGrid& grid = planning.grid;
-  const CrowdState& crowd = env.crowd();
   const RobotState& robot = env.robot(0);
   GlobalPlanRequest req;
-  req.map = &planning;
-  req.robot_x = robot.x;
-  req.robot_y = robot.y;
-  req.robot_yaw = robot.yaw;
-  req.goal = env.goal(0);
-  req.remaining_steps = config.episode.max_steps - env.episode_steps(0);
+  SnapshotRequest(env, 0, &req);
   req.version = 1;
-  const uint64_t visible = env.visible_mask(0);
-  for (int i = 0; i + 1 < crowd.capacity(); ++i) {
-    const size_t k = size_t(crowd.Slot(0, i + 1));
-    if (crowd.active[k] && (visible >> i & 1))
-      req.AddPed(crowd.px[k], crowd.py[k], crowd.vx[k], crowd.vy[k]);
+  CostGrid belief_cost;
+  if (const MapBelief* belief = env.belief(0)) {
+    belief->FillCost(&belief_cost);
+    req.base_cost = &belief_cost;
   }
   const bool triggered =
       req.num_peds > 0 && ReplanTriggered(config.global, env.waypoints(0), env.num_waypoints(0),
@@ -265,6 +258,8 @@ int RunRenderPlanner(const RenderArgs& args) {
   // Pedestrians: visible ones in colour with an outline, the others grey, both translucent so
   // the costmap under them shows; the arrow shows a radius plus one second of their velocity.
   // A ring marks the lethal disc of the ones the planner saw.
+  const CrowdState& crowd = env.crowd();
+  const uint64_t visible = env.visible_mask(0);
   int visible_count = 0;
   for (int i = 0; i + 1 < crowd.capacity(); ++i) {
     const size_t k = size_t(crowd.Slot(0, i + 1));
