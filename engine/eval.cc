@@ -27,6 +27,7 @@
 #include "engine/trajectories.h"
 #include "envs/map_loaders.h"
 #include "envs/observation.h"
+#include "envs/outcomes.h"
 #include "envs/scenes.h"
 
 namespace socnav {
@@ -63,9 +64,7 @@ double Round4(double x) { return std::round(x * 1e4) / 1e4; }
 
 // ---------------------------------------------------------------------------------------------
 // Summary statistics over integer counts, so they never depend on summation order.
-struct Stats {
-  int64_t episodes = 0, success = 0, collision = 0, timeout = 0;
-  int64_t steps = 0, psv_steps = 0, success_steps = 0;
+struct Stats : OutcomeCounts {
   // The guidelines' metrics as sums of values in units of 1e-4, so they too are exact; the
   // pedestrian distances over episodes that had pedestrians.
   std::map<std::string, int64_t> social;
@@ -81,13 +80,7 @@ struct Stats {
     replans += o.replans;
     discovery_replans += o.discovery_replans;
     if (o.success) success_path_ratio += Fixed(o.path_ratio);
-    ++episodes;
-    success += o.success;
-    collision += o.collision;
-    timeout += o.timeout;
-    steps += o.steps;
-    psv_steps += o.psv_steps;
-    if (o.success) success_steps += o.steps;
+    AddOutcome(o.success, o.collision, o.timeout, o.steps, o.psv_steps);
   }
   nlohmann::json ToJson() const {
     nlohmann::json j = nlohmann::json::object();
@@ -98,10 +91,10 @@ struct Stats {
     j["timeout"] = timeout;
     j["steps"] = steps;
     j["psv_steps"] = psv_steps;
-    j["sr"] = Round4(100.0 * double(success) / n);
-    j["co"] = Round4(100.0 * double(collision) / n);
-    j["to"] = Round4(100.0 * double(timeout) / n);
-    j["psv"] = Round4(steps > 0 ? 100.0 * double(psv_steps) / double(steps) : 0.0);
+    j["sr"] = Round4(Pct(success));
+    j["co"] = Round4(Pct(collision));
+    j["to"] = Round4(Pct(timeout));
+    j["psv"] = Round4(PsvPct());
     // TS: mean steps of the successful episodes; null when none succeeded.
     j["ts"] = success > 0 ? nlohmann::json(Round4(double(success_steps) / double(success)))
                           : nlohmann::json();

@@ -12,12 +12,7 @@ nlohmann::json NumOrNull(double sum, int64_t n) {
 }  // namespace
 
 void EpisodeStats::Add(const EpisodeRecord& r, double ret, double critic_ret) {
-  ++episodes;
-  success += r.success;
-  collision += r.ped_collision;
-  timeout += r.timeout;
-  steps += r.steps;
-  psv_steps += r.psv_steps;
+  AddOutcome(r.success, r.ped_collision, r.timeout, r.steps, r.psv_steps);
   returns += ret;
   critic_returns += critic_ret;
 }
@@ -28,7 +23,7 @@ void EpisodeStats::WriteTo(nlohmann::json& j, const std::string& prefix) const {
   j[prefix + "co"] = Pct(collision);
   j[prefix + "to"] = Pct(timeout);
   if (!prefix.empty()) return;
-  j["psv"] = steps ? 100.0 * double(psv_steps) / double(steps) : 0.0;
+  j["psv"] = PsvPct();
   j["mean_return"] = NumOrNull(returns, episodes);
   j["mean_critic_return"] = NumOrNull(critic_returns, episodes);
 }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "envs/batch_env.h"
+#include "envs/outcomes.h"
 #include "learner/sac.h"
 #include "learner/tb_writer.h"
 
@@ -16,11 +17,9 @@ namespace socnav {
 
 // Counts over finished episodes. `returns` is the env's reward; `critic_returns` the rewards
 // the replay stores (the takeover penalty included), which the critic learns from.
-struct EpisodeStats {
-  int64_t episodes = 0, success = 0, collision = 0, timeout = 0, steps = 0, psv_steps = 0;
+struct EpisodeStats : OutcomeCounts {
   double returns = 0, critic_returns = 0;
   void Add(const EpisodeRecord& r, double ret, double critic_ret);
-  double Pct(int64_t k) const { return episodes ? 100.0 * double(k) / double(episodes) : 0.0; }
   // sr, co, to, psv and the mean returns; with `prefix` ("mean_action_"), episodes and the rates.
   void WriteTo(nlohmann::json& j, const std::string& prefix = "") const;
 };
