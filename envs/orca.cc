@@ -142,6 +142,18 @@ void LinearProgram3(const OrcaLine* lines, int num_lines, int num_obst, int begi
   }
 }
 
+// The tangents from the agent to the disc of `radius` (radius_sq its square) about a vertex at
+// relative position r, |r|^2 = dist_sq > radius_sq: the left and right legs of the vertex's
+// velocity obstacle, as unit vectors.
+inline V2 LeftLeg(V2 r, float dist_sq, float radius, float radius_sq) {
+  const float leg = std::sqrt(dist_sq - radius_sq);
+  return V2{r.x * leg - r.y * radius, r.x * radius + r.y * leg} / dist_sq;
+}
+inline V2 RightLeg(V2 r, float dist_sq, float radius, float radius_sq) {
+  const float leg = std::sqrt(dist_sq - radius_sq);
+  return V2{r.x * leg + r.y * radius, -r.x * radius + r.y * leg} / dist_sq;
+}
+
 // The obstacle half-planes of one agent (RVO2's computeNewVelocity, first part).
 int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_neighbours,
                   V2 position, V2 velocity, float radius, float inv_time_horizon_obst,
@@ -205,42 +217,21 @@ int ObstacleLines(const ObstacleSet& set, const int32_t* neighbours, int num_nei
       // The left vertex defines the velocity obstacle.
       if (!verts[obstacle1].convex) continue;
       obstacle2 = obstacle1;
-      const float leg1 = std::sqrt(dist_sq1 - radius_sq);
-      left_leg = V2{relative_position1.x * leg1 - relative_position1.y * radius,
-                    relative_position1.x * radius + relative_position1.y * leg1} /
-                 dist_sq1;
-      right_leg = V2{relative_position1.x * leg1 + relative_position1.y * radius,
-                     -relative_position1.x * radius + relative_position1.y * leg1} /
-                  dist_sq1;
+      left_leg = LeftLeg(relative_position1, dist_sq1, radius, radius_sq);
+      right_leg = RightLeg(relative_position1, dist_sq1, radius, radius_sq);
     } else if (s > 1.0f && dist_sq_line <= radius_sq) {
       // The right vertex defines the velocity obstacle.
       if (!verts[obstacle2].convex) continue;
       obstacle1 = obstacle2;
-      const float leg2 = std::sqrt(dist_sq2 - radius_sq);
-      left_leg = V2{relative_position2.x * leg2 - relative_position2.y * radius,
-                    relative_position2.x * radius + relative_position2.y * leg2} /
-                 dist_sq2;
-      right_leg = V2{relative_position2.x * leg2 + relative_position2.y * radius,
-                     -relative_position2.x * radius + relative_position2.y * leg2} /
-                  dist_sq2;
+      left_leg = LeftLeg(relative_position2, dist_sq2, radius, radius_sq);
+      right_leg = RightLeg(relative_position2, dist_sq2, radius, radius_sq);
     } else {
       // The usual case.
-      if (verts[obstacle1].convex) {
-        const float leg1 = std::sqrt(dist_sq1 - radius_sq);
-        left_leg = V2{relative_position1.x * leg1 - relative_position1.y * radius,
-                      relative_position1.x * radius + relative_position1.y * leg1} /
-                   dist_sq1;
-      } else {
-        left_leg = -dir_of(obstacle1);
-      }
-      if (verts[obstacle2].convex) {
-        const float leg2 = std::sqrt(dist_sq2 - radius_sq);
-        right_leg = V2{relative_position2.x * leg2 + relative_position2.y * radius,
-                       -relative_position2.x * radius + relative_position2.y * leg2} /
-                    dist_sq2;
-      } else {
-        right_leg = dir_of(obstacle1);
-      }
+      left_leg = verts[obstacle1].convex ? LeftLeg(relative_position1, dist_sq1, radius, radius_sq)
+                                         : -dir_of(obstacle1);
+      right_leg = verts[obstacle2].convex
+                      ? RightLeg(relative_position2, dist_sq2, radius, radius_sq)
+                      : dir_of(obstacle1);
     }
     // A leg may not point into the neighbouring edge at a convex vertex: take that edge's
     // cut-off line instead ("foreign" leg; a velocity projected on it adds no constraint).

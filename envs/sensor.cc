@@ -158,6 +158,32 @@ struct Candidate {
   int ray_lo, ray_hi;
 };
 
+// The pedestrian map: every ego cell whose centre lies on a visible pedestrian's disc (the cell
+// under its centre when the disc is smaller than a cell).
+void DrawPedMap(const Candidate* cand, int num_cand, uint64_t visible, int n, double res,
+                uint8_t* ped_map) {
+  const double half = 0.5 * n;
+  std::memset(ped_map, 0, size_t(n) * n);
+  for (int k = 0; k < num_cand; ++k) {
+    const Candidate& p = cand[k];
+    if (!(visible >> p.id & 1)) continue;
+    const double px = p.ex / res + half, py = p.ey / res + half;  // ego cells
+    const double rad = std::sqrt(p.r2) / res, rad2 = rad * rad;
+    const int col0 = std::max(0, int(std::floor(px - rad)));
+    const int col1 = std::min(n - 1, int(std::floor(px + rad)));
+    const int row0 = std::max(0, int(std::floor(py - rad)));
+    const int row1 = std::min(n - 1, int(std::floor(py + rad)));
+    for (int row = row0; row <= row1; ++row) {
+      const double dy = row + 0.5 - py;
+      for (int col = col0; col <= col1; ++col) {
+        const double dx = col + 0.5 - px;
+        if (dx * dx + dy * dy <= rad2) ped_map[row * n + col] = 1;
+      }
+    }
+    const int ccol = int(std::floor(px)), crow = int(std::floor(py));
+    if (ccol >= 0 && crow >= 0 && ccol < n && crow < n) ped_map[crow * n + ccol] = 1;
+  }
+}
 }  // namespace
 
 double CastRay(const OccupancyGrid& grid, double x, double y, double angle, double max_m) {
@@ -220,7 +246,6 @@ SensorResult Sensor::Sense(const OccupancyGrid& grid, const RobotPose& pose, con
   SensorResult result;
   const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
   const double res = config_.map_resolution_m;
-  const double half = 0.5 * n_;
   const int num_peds = std::min(peds.count, kMaxSensedPeds);
 
   // Pedestrians that can be hit, in the ego frame, each with the window of rays whose angle
@@ -322,30 +347,7 @@ SensorResult Sensor::Sense(const OccupancyGrid& grid, const RobotPose& pose, con
   for (int j = 0; j < near.count; ++j) result.nearest[j] = near.item[j]->id;
   if (near.count > 0) result.nearest_visible_dist_m = float(near.dist[0]);
 
-  // The pedestrian map: every ego cell whose centre lies on a visible pedestrian's disc (the
-  // cell under its centre when the disc is smaller than a cell).
-  if (out.ped_map) {
-    std::memset(out.ped_map, 0, size_t(n_) * n_);
-    for (int k = 0; k < num_cand; ++k) {
-      const Candidate& p = cand[k];
-      if (!(result.visible_mask >> p.id & 1)) continue;
-      const double px = p.ex / res + half, py = p.ey / res + half;  // ego cells
-      const double rad = std::sqrt(p.r2) / res, rad2 = rad * rad;
-      const int col0 = std::max(0, int(std::floor(px - rad)));
-      const int col1 = std::min(n_ - 1, int(std::floor(px + rad)));
-      const int row0 = std::max(0, int(std::floor(py - rad)));
-      const int row1 = std::min(n_ - 1, int(std::floor(py + rad)));
-      for (int row = row0; row <= row1; ++row) {
-        const double dy = row + 0.5 - py;
-        for (int col = col0; col <= col1; ++col) {
-          const double dx = col + 0.5 - px;
-          if (dx * dx + dy * dy <= rad2) out.ped_map[row * n_ + col] = 1;
-        }
-      }
-      const int ccol = int(std::floor(px)), crow = int(std::floor(py));
-      if (ccol >= 0 && crow >= 0 && ccol < n_ && crow < n_) out.ped_map[crow * n_ + ccol] = 1;
-    }
-  }
+  if (out.ped_map) DrawPedMap(cand, num_cand, result.visible_mask, n_, res, out.ped_map);
 
   if (!out.vector_obs) return result;
   float* v = out.vector_obs;
