@@ -14,6 +14,8 @@ gen=experiments/results/general/policies
 # row name, local planner, global planner
 rows=(straight-astar:straight:astar straight-ppp:straight:ppp dwa-astar:dwa:astar dwa-ppp:dwa:ppp)
 for s in 0 1 2; do rows+=("rrl-ppp-s$s-ppp:sac:$t1/rrl-ppp-s$s.ckpt:ppp"); done
+for s in 0 1 2; do rows+=("rrl-astar-s$s-astar:sac:$t1/rrl-astar-s$s.ckpt:astar"); done
+for s in 0 1 2; do rows+=("memory-s$s-ppp:sac:$t1/memory-s$s.ckpt:ppp"); done
 for s in 0 1 2; do rows+=("general-s$s-ppp:sac:$gen/general-s$s.ckpt:ppp"); done
 # The preset trained on observed layouts (configs/train/general_observed.yaml), when exported.
 for p in "$res"/policies/observed-s*.ckpt; do

@@ -17,6 +17,7 @@ import sys
 T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776}
 LABELS = {"straight-astar": "straight+A*", "straight-ppp": "straight+PPP", "dwa-astar": "DWA+A*",
           "dwa-ppp": "DWA+PPP", "rrl-ppp-ppp": "RRL+PPP (Table I's)",
+          "rrl-astar-astar": "RRL+A* (Table I's)", "memory-ppp": "rrl_memory+PPP (Table I's)",
           "general-ppp": "general+PPP (ours)", "observed-ppp": "general_observed+PPP (ours)"}
 KEYS = ("sr", "ts", "co", "to", "path_ratio", "discovery_replans")
 
@@ -54,7 +55,7 @@ def main(results):
         observed = os.path.join(results, "eval", "observed", row)
         if not os.path.exists(os.path.join(observed, "summary.json")):
             continue
-        m = re.fullmatch(r"(.+?)-s(\d+)(-ppp)?", row)
+        m = re.fullmatch(r"(.+?)-s(\d+)(-[a-z]+)?", row)
         family = (m.group(1) + (m.group(3) or "")) if m else row
         seed = int(m.group(2)) if m else None
         groups.setdefault(family, {})[seed] = {"full": figures(os.path.join(full_dir, row)),
