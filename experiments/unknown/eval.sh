@@ -16,6 +16,11 @@ rows=(straight-astar:straight:astar straight-ppp:straight:ppp dwa-astar:dwa:asta
 for s in 0 1 2; do rows+=("rrl-ppp-s$s-ppp:sac:$t1/rrl-ppp-s$s.ckpt:ppp"); done
 for s in 0 1 2; do rows+=("rrl-astar-s$s-astar:sac:$t1/rrl-astar-s$s.ckpt:astar"); done
 for s in 0 1 2; do rows+=("memory-s$s-ppp:sac:$t1/memory-s$s.ckpt:ppp"); done
+# No global planner: the first plan (on the first view, when observed) is kept all episode.
+for s in 0 1 2; do rows+=("rrl-s$s:sac:$t1/rrl-s$s.ckpt:none"); done
+for s in 0 1 2; do rows+=("rl-baseline-s$s:sac:$t1/rl-baseline-s$s.ckpt:none"); done
+sweep=experiments/sweeps/rrl-memory-lr-ratio/policies
+for s in 0 5 6; do rows+=("tuned-s$s-ppp:sac:$sweep/tuned-s$s.ckpt:ppp"); done
 for s in 0 1 2; do rows+=("general-s$s-ppp:sac:$gen/general-s$s.ckpt:ppp"); done
 # The preset trained on observed layouts (configs/train/general_observed.yaml), when exported.
 for p in "$res"/policies/observed-s*.ckpt; do

@@ -18,6 +18,8 @@ T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776}
 LABELS = {"straight-astar": "straight+A*", "straight-ppp": "straight+PPP", "dwa-astar": "DWA+A*",
           "dwa-ppp": "DWA+PPP", "rrl-ppp-ppp": "RRL+PPP (Table I's)",
           "rrl-astar-astar": "RRL+A* (Table I's)", "memory-ppp": "rrl_memory+PPP (Table I's)",
+          "rrl": "RRL (Table I's)", "rl-baseline": "RL baseline (Table I's)",
+          "tuned-ppp": "rrl_memory_tuned+PPP (the sweep's)",
           "general-ppp": "general+PPP (ours)", "observed-ppp": "general_observed+PPP (ours)"}
 KEYS = ("sr", "ts", "co", "to", "path_ratio", "discovery_replans")
 
