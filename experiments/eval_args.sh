@@ -12,3 +12,15 @@ while (($#)); do
 done
 cd "$root"
 export OPENBLAS_NUM_THREADS=1
+
+# One row of a script's list, "name:local:global" or "name:sac:CHECKPOINT:global", into the
+# variables name, local (sac:CHECKPOINT for a policy) and global.
+parse_row() {
+  local rest
+  IFS=: read -r name local rest <<<"$1"
+  if [ "$local" = sac ]; then
+    global="${rest##*:}" local="sac:${rest%:*}"
+  else
+    global="$rest"
+  fi
+}

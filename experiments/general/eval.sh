@@ -43,12 +43,7 @@ eval_one() {  # split config row local global
 
 for split in table1 unseen; do
   for row in "${rows[@]}"; do
-    IFS=: read -r name local rest <<<"$row"
-    if [ "$local" = sac ]; then
-      ckpt="${rest%:*}" global="${rest##*:}" local="sac:$ckpt"
-    else
-      global="$rest"
-    fi
+    parse_row "$row"
     eval_one "$split" "configs/eval/$split.yaml" "$name" "$local" "$global" &
     while (($(jobs -rp | wc -l) >= jobs)); do wait -n; done
   done

@@ -40,12 +40,7 @@ eval_one() {  # knowledge row local global
 }
 
 for row in "${rows[@]}"; do
-  IFS=: read -r name local rest <<<"$row"
-  if [ "$local" = sac ]; then
-    ckpt="${rest%:*}" global="${rest##*:}" local="sac:$ckpt"
-  else
-    global="$rest"
-  fi
+  parse_row "$row"
   for knowledge in full observed; do
     eval_one "$knowledge" "$name" "$local" "$global" &
     while (($(jobs -rp | wc -l) >= jobs)); do wait -n; done
