@@ -132,9 +132,12 @@ class ConfigReader {
   // A key that moved: its use is an error naming its new place (old run folders and command
   // lines then say what to write instead).
   void Moved(const char* name, const std::string& new_key) {
+    Refused(name, "has moved: use '" + new_key + "'");
+  }
+  // A key that is not the user's to set (the command sets it): its use is an error saying why.
+  void Refused(const char* name, const std::string& why) {
     known_.push_back(name);
-    if (node_[name].IsDefined())
-      throw ConfigError("config key '" + prefix_ + name + "' has moved: use '" + new_key + "'");
+    if (node_[name].IsDefined()) throw ConfigError("config key '" + prefix_ + name + "' " + why);
   }
 
   // Every key in the node that no Field asked for is an error naming the nearest valid key.
@@ -170,6 +173,7 @@ class ConfigWriter {
   }
   void Field(const char* name, std::string& value, const OneOf&) { Field(name, value); }
   void Moved(const char*, const std::string&) {}
+  void Refused(const char*, const std::string&) {}
 
  private:
   YAML::Emitter& out_;

@@ -190,6 +190,19 @@ ResolvedEval ResolveEvalConfig(const EvalRunConfig& input) {
   return out;
 }
 
+void RefuseKeysEvalSets(const YAML::Node& root) {
+  static const char* const kOwned[][3] = {{"env", "scenes", "eval.scenes or eval.scene_set"},
+                                          {"env", "split", "eval.split"},
+                                          {"env", "seed", "eval.seed"},
+                                          {"env", "threads", "eval.threads"},
+                                          {"crowd", "peds_min", "eval.peds"},
+                                          {"crowd", "peds_max", "eval.peds"}};
+  for (const auto& [section, key, instead] : kOwned)
+    if (root[section] && root[section].IsMap() && root[section][key])
+      throw ConfigError(std::string("config key '") + section + "." + key +
+                        "' is set by eval from " + instead + "; remove it, or set that");
+}
+
 namespace {
 
 // Equal as numbers where both are numbers ("90" and "90.0"), else as text.
@@ -275,6 +288,7 @@ nlohmann::json Summarize(const EvalRunConfig& config, const std::vector<EvalEpis
   j["local"] = config.eval.local;
   j["global"] = config.global.planner;
   j["map_knowledge"] = config.global.map_knowledge;
+  if (config.global.observed()) j["observed_prior"] = config.global.observed_prior;
   j["scene_set"] = config.eval.scenes.empty() ? config.eval.scene_set : std::string("list");
   j["split"] = config.eval.split;
   j["seed"] = config.eval.seed;

@@ -85,6 +85,11 @@ struct ResolvedEval {
 };
 ResolvedEval ResolveEvalConfig(const EvalRunConfig& config);
 
+// The world keys that ResolveEvalConfig sets from `eval` are not the user's in an eval config:
+// a config tree that sets one (env.scenes, env.split, env.seed, env.threads, crowd.peds_min,
+// crowd.peds_max) is refused, naming the eval key to use instead.
+void RefuseKeysEvalSets(const YAML::Node& root);
+
 // Sets sensor.* in a config tree to the settings that its eval.local planner was trained with
 // (a `sac:` checkpoint or exported policy records them), so that a user need not repeat them. A
 // value the tree sets itself (the file or a key=value override) that differs is refused, naming

@@ -241,7 +241,12 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   s.record.env = env;
   s.record.geodesic_m = spec.path_length_m;
   s.path_blocked = false;
-  if (observed()) beliefs_[size_t(env)].Reset(map, config_.global.unknown_cost);
+  if (observed()) {
+    const GlobalPlannerConfig& g = config_.global;
+    beliefs_[size_t(env)].Reset(map, g.unknown_cost);
+    if (g.observed_prior == "blurred")
+      beliefs_[size_t(env)].SetBlurredPrior(map.grid, g.prior_block_m, g.prior_cost);
+  }
   s.social.Start(spec.start_x, spec.start_y, spec.start_yaw, spec.goal_x, spec.goal_y,
                  config_.robot.dt_s);
   done_[env] = 0;

@@ -100,7 +100,7 @@ struct GlobalPlanParams {
 // sub-section), all at the same level.
 struct GlobalPlannerConfig : GlobalPlanParams {
   std::string planner = "none";    // none | astar | ppp
-  std::string mode = "train";      // train | eval
+  std::string mode = "train";      // train | eval: set by the command, not configured
   int latency_steps = 2;           // eval mode: steps between a request and its plan's use
   int threads = 1;                 // planner worker threads
   int queue_capacity = 256;        // bounded request queue; full: train refuses, eval waits
@@ -113,17 +113,29 @@ struct GlobalPlannerConfig : GlobalPlanParams {
   // Observed: an unknown cell costs 1 + this (seen free: 1): a mild preference for what has
   // been seen that keeps A*'s distance heuristic close, so a plan expands few cells.
   double unknown_cost = 0.25;
+  // Observed: what the robot knows before its first ray. none: nothing. blurred: the map at a
+  // coarse resolution, as an old floor plan gives it: each unseen cell costs prior_cost more
+  // times the share of non-free cells in its prior_block_m square, so plans keep off where walls
+  // probably are, but a door narrower than a block stays passable.
+  std::string observed_prior = "none";
+  double prior_block_m = 0.5;
+  double prior_cost = 20.0;
   bool observed() const { return map_knowledge == "observed"; }
   template <class V>
   void Visit(V& v) {
     v.Field("planner", planner, OneOf{{"none", "astar", "ppp"}});
-    v.Field("mode", mode, OneOf{{"train", "eval"}});
+    v.Refused("mode",
+              "is set by the command (train: train, or eval with train.synchronous; "
+              "eval: eval); remove it");
     v.Field("latency_steps", latency_steps, Range{0, 10000});
     v.Field("threads", threads, Range{1, 256});
     v.Field("queue_capacity", queue_capacity, Range{1, 1 << 20});
     v.Field("fallback_backoff_steps", fallback_backoff_steps, Range{0, 1000000});
     v.Field("map_knowledge", map_knowledge, OneOf{{"full", "observed"}});
     v.Field("unknown_cost", unknown_cost, Range{0.0, 1e6});
+    v.Field("observed_prior", observed_prior, OneOf{{"none", "blurred"}});
+    v.Field("prior_block_m", prior_block_m, Range{0.01, 100.0});
+    v.Field("prior_cost", prior_cost, Range{0.0, 1e6});
     GlobalPlanParams::Visit(v);
   }
 };

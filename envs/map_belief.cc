@@ -17,6 +17,7 @@ void MapBelief::Reset(const OccupancyGrid& grid, double inflation_radius_m, doub
   unknown_cost_ = float(1.0 + unknown_cost);
   seen_.assign(size_t(grid.size()), kBeliefUnknown);
   bits_.assign(size_t(grid.size()), 0);
+  prior_.clear();
   newly_blocked_ = 0;
   // The inflation disc of the planning map (InflatedFreeMask's: centres within the radius).
   const double r2 = InflationRadiusSquaredCells(inflation_radius_m, grid.resolution());
@@ -26,6 +27,21 @@ void MapBelief::Reset(const OccupancyGrid& grid, double inflation_radius_m, doub
   for (int dy = -reach; dy <= reach; ++dy)
     for (int dx = -reach; dx <= reach; ++dx)
       if (double(dx * dx + dy * dy) <= r2) disc_dx_.push_back(dx), disc_dy_.push_back(dy);
+}
+
+void MapBelief::SetBlurredPrior(const OccupancyGrid& grid, double block_m, double cost) {
+  const int b = std::max(1, int(std::lround(block_m / grid.resolution())));
+  prior_.assign(size_t(grid.size()), unknown_cost_);
+  for (int by = 0; by < height_; by += b)
+    for (int bx = 0; bx < width_; bx += b) {
+      const int x1 = std::min(bx + b, width_), y1 = std::min(by + b, height_);
+      int walls = 0;
+      for (int y = by; y < y1; ++y)
+        for (int x = bx; x < x1; ++x) walls += grid.at(x, y) != Cell::kFree;
+      const float c = unknown_cost_ + float(cost * walls / double((x1 - bx) * (y1 - by)));
+      for (int y = by; y < y1; ++y)
+        for (int x = bx; x < x1; ++x) prior_[size_t(y) * width_ + x] = c;
+    }
 }
 
 void MapBelief::MarkStop(int32_t index, uint8_t bit) {
@@ -57,8 +73,13 @@ void MapBelief::FillCost(CostGrid* out) const {
   out->height = height_;
   out->cost.resize(bits_.size());
   float* cost = out->cost.data();
+  if (prior_.empty()) {
+    for (size_t i = 0; i < bits_.size(); ++i)
+      cost[i] = (bits_[i] & kBeliefBlocked) ? CostGrid::kBlocked : seen_[i] ? 1.0f : unknown_cost_;
+    return;
+  }
   for (size_t i = 0; i < bits_.size(); ++i)
-    cost[i] = (bits_[i] & kBeliefBlocked) ? CostGrid::kBlocked : seen_[i] ? 1.0f : unknown_cost_;
+    cost[i] = (bits_[i] & kBeliefBlocked) ? CostGrid::kBlocked : seen_[i] ? 1.0f : prior_[i];
 }
 
 int64_t MapBelief::KnownCells() const {

@@ -20,9 +20,9 @@
 //
 // The planners' costs follow the PlanningMap's: kBlocked within the map's inflation radius of a
 // seen-occupied cell, 1 on seen-free cells and 1 + unknown_cost on unknown ones (optimistic: an
-// unseen cell is assumed free, at a price). The blocked band is kept as a bit per cell, stamped
-// once when its wall is first seen (it only grows); FillCost writes the float grid on demand,
-// when a plan needs it.
+// unseen cell is assumed free, at a price), plus the blurred prior's cost where there is one. The
+// blocked band is kept as a bit per cell, stamped once when its wall is first seen (it only grows);
+// FillCost writes the float grid on demand, when a plan needs it.
 //
 // Cost per step: the OR per crossed cell inside the sensor's walk, and a disc stamp per newly
 // seen occupied cell. No allocation after the first Reset on the largest map.
@@ -48,6 +48,9 @@ class MapBelief {
   void Reset(const PlanningMap& map, double unknown_cost);
   // The same for a bare grid, with the inflation radius of its planning map.
   void Reset(const OccupancyGrid& grid, double inflation_radius_m, double unknown_cost);
+  // global.observed_prior blurred (after Reset): unseen cells cost `cost` more times the share
+  // of non-free world cells in their block of block_m square (see GlobalPlannerConfig).
+  void SetBlurredPrior(const OccupancyGrid& grid, double block_m, double cost);
   // For SensorOutput::world_seen: the sensor marks the free cells its rays cross.
   uint8_t* seen() { return seen_.data(); }
   // Marks the cells where the rays of the same observation stopped on the world.
@@ -76,6 +79,7 @@ class MapBelief {
   int width_ = 0, height_ = 0;
   std::vector<uint8_t> seen_;  // kBeliefFree where a ray crossed (the sensor's plain stores)
   std::vector<uint8_t> bits_;  // kBeliefOccupied | kBeliefBlocked | kBeliefOpaque
+  std::vector<float> prior_;   // unseen cells' cost (blurred prior), empty without a prior
   std::vector<int32_t> disc_dx_, disc_dy_;  // the inflation disc's cell offsets
   float unknown_cost_ = 2.0f;
   int newly_blocked_ = 0;

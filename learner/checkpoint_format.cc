@@ -26,9 +26,22 @@ void MoveKey(YAML::Node node, const char* old_key, const char* section, const ch
   node.remove(old_key);
 }
 
+// The rays encoder's sensor values (learner.rays.fov_deg, range_m, cell_m), configured as
+// sensor.* since, were once in the config section; they live in the header's `rays` now.
+void MoveRaysSensorKeys(YAML::Node& header) {
+  YAML::Node rays = header["config"]["rays"];
+  if (!rays.IsMap()) return;
+  for (const char* key : {"fov_deg", "range_m", "cell_m"})
+    if (rays[key]) {
+      header["rays"][key] = rays[key];
+      rays.remove(key);
+    }
+}
+
 void UpgradeHeader(YAML::Node& header) {
   MoveKey(header["config"], "bc_weight", "bc", "weight");
   MoveKey(header["config"], "bc_decay_updates", "bc", "decay_updates");
+  if (header["config"].IsMap()) MoveRaysSensorKeys(header);
   if (header["sensor"]) {
     MoveKey(header["sensor"], "ped_memory_steps", "memory", "steps");
     MoveKey(header["sensor"], "ped_memory_in_slots", "memory", "in_slots");
@@ -66,6 +79,14 @@ YAML::Node ArchitectureNode(const SacConfig& c, const ObsSpec& spec) {
   }
   n["log_std_min"] = c.log_std_min;
   n["log_std_max"] = c.log_std_max;
+  return n;
+}
+
+YAML::Node RaysHeader(const RaysConfig& rays) {
+  YAML::Node n;
+  n["fov_deg"] = rays.fov_deg;
+  n["range_m"] = rays.range_m;
+  n["cell_m"] = rays.cell_m;
   return n;
 }
 
@@ -113,6 +134,11 @@ ParsedCheckpoint ParseCheckpoint(const std::string& data, const std::string& sou
     p.header = YAML::Load(header_text);
     UpgradeHeader(p.header);
     p.config = ConfigFromYaml<SacConfig>(p.header["config"]);
+    if (const YAML::Node rays = p.header["rays"]) {
+      p.config.rays.fov_deg = rays["fov_deg"].as<double>(p.config.rays.fov_deg);
+      p.config.rays.range_m = rays["range_m"].as<double>(p.config.rays.range_m);
+      p.config.rays.cell_m = rays["cell_m"].as<double>(p.config.rays.cell_m);
+    }
     p.spec.map_cells = p.header["map_cells"].as<int>();
     p.spec.vector_size = p.header["vector_size"].as<int>();
     if (p.header["sensor"]) p.spec.sensor = EmitFlow(p.header["sensor"]);

@@ -30,6 +30,10 @@ std::string WriteContainer(const YAML::Node& header, const std::string& body);
 // checkpoints moved to their new names) and its config. InputError naming `source` otherwise.
 ParsedCheckpoint ParseCheckpoint(const std::string& data, const std::string& source);
 
+// The header's `rays` section: the rays encoder's sensor values, which the config section
+// leaves out (they are configured as sensor.*, not learner.rays.*).
+YAML::Node RaysHeader(const RaysConfig& rays);
+
 // The architecture part of a config: what must match for weights to load (the rest may change).
 YAML::Node ArchitectureNode(const SacConfig& c, const ObsSpec& spec);
 // What differs between the checkpoint's architecture and ours, or "" when they match.

@@ -13,6 +13,8 @@
 namespace socnav {
 
 // Parameters of the `rays` encoder: rays cast from the robot through the ego maps.
+// Only `count` is configured here: the rest is the sensor's (sensor.fov_deg, sensor.range_m,
+// sensor.map_resolution_m), copied in by ResolveTrainConfig and kept in checkpoints.
 struct RaysConfig {
   int count = 45;         // rays, equally spaced over fov_deg (both ends included)
   double fov_deg = 90.0;  // the sensor's field of view; nothing is known outside it
@@ -21,9 +23,9 @@ struct RaysConfig {
   template <class V>
   void Visit(V& v) {
     v.Field("count", count, Range{1, 1024});
-    v.Field("fov_deg", fov_deg, Range{1.0, 360.0});
-    v.Field("range_m", range_m, Range{0.1, 100.0});
-    v.Field("cell_m", cell_m, Range{0.001, 10.0});
+    v.Moved("fov_deg", "sensor.fov_deg");
+    v.Moved("range_m", "sensor.range_m");
+    v.Moved("cell_m", "sensor.map_resolution_m");
   }
 };
 
@@ -109,7 +111,7 @@ struct ReplayConfig {
   double priority_collision = 4.0;  // a pedestrian collision
   double priority_near_ped = 3.5;   // a visible pedestrian within near_ped_m after the step
   double priority_other = 2.5;
-  double near_ped_m = 1.0;  // the reward's ped_avoidance_radius_m
+  double near_ped_m = 1.0;  // reward.ped_avoidance_radius_m, copied in by ResolveTrainConfig
   // Ended-episode observations kept (the next observation of a terminal transition);
   // 0: derived, capacity / 16 + 64 (episodes end at least every few dozen steps on average).
   int64_t final_capacity = 0;
@@ -121,7 +123,7 @@ struct ReplayConfig {
     v.Field("priority_collision", priority_collision, Range{0.0, 1e6});
     v.Field("priority_near_ped", priority_near_ped, Range{0.0, 1e6});
     v.Field("priority_other", priority_other, Range{0.0, 1e6});
-    v.Field("near_ped_m", near_ped_m, Range{0.0, 100.0});
+    v.Moved("near_ped_m", "reward.ped_avoidance_radius_m");
     v.Field("final_capacity", final_capacity, Range{0, 1e10});
     v.Field("seed", seed);
   }

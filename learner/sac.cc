@@ -537,6 +537,7 @@ struct SacLearner::Impl {
     for (const auto& [k, v] : counters) cn[k] = v;
     h["counters"] = cn;
     h["config"] = YAML::Load(ConfigToYaml(config));
+    h["rays"] = RaysHeader(config.rays);
     return WriteContainer(h, payload.str());
   }
 

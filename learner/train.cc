@@ -29,21 +29,6 @@
 namespace socnav {
 namespace fs = std::filesystem;
 
-namespace {
-
-// A value configured once: `*value` follows `source` unless it was set (differs from its
-// default) to something else, which is refused naming both keys.
-void FollowOnce(double* value, double default_value, const char* key, double source,
-                const char* source_key) {
-  if (*value != default_value && *value != source)
-    throw ConfigError(std::string("config: ") + key + " (" + std::to_string(*value) +
-                      ") disagrees with " + source_key + " (" + std::to_string(source) + "); set " +
-                      source_key + " only, " + key + " follows it");
-  *value = source;
-}
-
-}  // namespace
-
 TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& config_path) {
   TrainConfig c = input;
   if (c.train.name.empty())
@@ -82,14 +67,12 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
     throw ConfigError(
         "config: learner.bc.weight needs demonstrations: train.teacher.stall_steps with "
         "train.mean_action_fraction, or learner.bc.demos=teachers with train.straight_fraction");
-  FollowOnce(&c.learner.rays.fov_deg, RaysConfig{}.fov_deg, "learner.rays.fov_deg",
-             c.sensor.fov_deg, "sensor.fov_deg");
-  FollowOnce(&c.learner.rays.range_m, RaysConfig{}.range_m, "learner.rays.range_m",
-             c.sensor.range_m, "sensor.range_m");
-  FollowOnce(&c.learner.rays.cell_m, RaysConfig{}.cell_m, "learner.rays.cell_m",
-             c.sensor.map_resolution_m, "sensor.map_resolution_m");
-  FollowOnce(&c.replay.near_ped_m, ReplayConfig{}.near_ped_m, "replay.near_ped_m",
-             c.reward.ped_avoidance_radius_m, "reward.ped_avoidance_radius_m");
+  // Values configured once, elsewhere: the rays encoder sees what the sensor sees, and the
+  // replay's "near a pedestrian" is the reward's avoidance radius.
+  c.learner.rays.fov_deg = c.sensor.fov_deg;
+  c.learner.rays.range_m = c.sensor.range_m;
+  c.learner.rays.cell_m = c.sensor.map_resolution_m;
+  c.replay.near_ped_m = c.reward.ped_avoidance_radius_m;
   if (c.validation.peds.empty()) throw ConfigError("config: validation.peds is empty");
   if (c.validation.modes.empty()) throw ConfigError("config: validation.modes is empty");
   return c;

@@ -171,7 +171,6 @@ struct TrainConfig : WorldConfig {
     crowd.peds_min = 1;
     crowd.peds_max = 5;
     crowd.mode = "coop";
-    replay.capacity = 200000;
   }
   template <class V>
   void Visit(V& v) {

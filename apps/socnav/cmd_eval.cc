@@ -83,6 +83,7 @@ int RunEvalCommand(const EvalArgs& args) {
   YAML::Node root = LoadYamlTree(config_path, overrides);
   if (!root.IsDefined() || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   if (!root.IsMap()) throw ConfigError("config: the top level must be a map of sections");
+  RefuseKeysEvalSets(root);
   // Flags win over the file and over key=value overrides.
   if (!args.local.empty()) root["eval"]["local"] = args.local;
   if (!args.global.empty()) root["global"]["planner"] = args.global;

@@ -14,4 +14,3 @@ eval:
   num_envs: 16
 global:
   planner: none
-  mode: eval

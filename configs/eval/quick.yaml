@@ -14,6 +14,5 @@ eval:
   num_envs: 8
 global:
   planner: none
-  mode: eval
 episode:
   max_steps: 500

@@ -17,7 +17,6 @@ eval:
   num_envs: 16
 global:
   planner: none
-  mode: eval
   latency_steps: 2
 episode:
   max_steps: 500

@@ -21,7 +21,6 @@ crowd:
   mode: mixed
 global:
   planner: ppp
-  mode: train
   threads: 1
 train:
   budget_steps: 1500000

@@ -23,6 +23,9 @@ learner:
   batch_size: 256
   gamma: 0.99
   tau: 0.005
+# Not the protocol's 1.5 M prioritised replay (replay.capacity=1500000 replay.sampling=reward_type,
+# ~5.9 GB): Table I's committed runs were trained with this one, and prioritised sampling showed
+# no gain here (experiments/rrl/README.md: 94 % against 93 % best validation).
 replay:
   capacity: 1000000      # ~3.9 GB
   sampling: uniform
@@ -50,4 +53,3 @@ validation:
   num_envs: 16
 global:
   planner: none
-  mode: train

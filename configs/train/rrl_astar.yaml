@@ -3,5 +3,4 @@
 extends: rrl.yaml
 global:
   planner: astar
-  mode: train
   threads: 1

@@ -3,5 +3,4 @@
 extends: rrl.yaml
 global:
   planner: ppp
-  mode: train
   threads: 1

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # What not knowing the layout costs (issue 31): every planner on Table I's test split with the
 # map known (global.map_knowledge full, the protocol) and with only what the robot has seen
-# (observed), each evaluation kept as experiments/results/unknown/eval/<knowledge>/<row>/
+# (observed), and some rows also observed with a blurred prior (global.observed_prior blurred),
+# each evaluation kept as experiments/results/unknown/eval/<knowledge>/<row>/
 # summary.json (a kept one is not rerun), then table.md / table.json (table.py).
 #
 #   bash experiments/unknown/eval.sh [--socnav BIN] [--jobs N]
@@ -27,13 +28,17 @@ for p in "$res"/policies/observed-s*.ckpt; do
   [ -e "$p" ] && rows+=("$(basename "$p" .ckpt)-ppp:sac:$p:ppp")
 done
 
+# The rows also evaluated with a blurred prior: the heuristics and our observed preset.
+prior_rows=" straight-astar straight-ppp dwa-ppp observed-s0-ppp observed-s1-ppp observed-s2-ppp "
+
 eval_one() {  # knowledge row local global
   local dir="$res/eval/$1/$2"
   [ -f "$dir/summary.json" ] && return 0
-  local tmp="runs/unknown-eval/$1/$2"
+  local tmp="runs/unknown-eval/$1/$2" knowledge=("global.map_knowledge=$1")
+  [ "$1" = blurred ] && knowledge=(global.map_knowledge=observed global.observed_prior=blurred)
   rm -rf "$tmp"
   "$socnav" eval configs/eval/table1.yaml --local "$3" --global "$4" \
-    "global.map_knowledge=$1" --out "$tmp" >/dev/null
+    "${knowledge[@]}" --out "$tmp" >/dev/null
   mkdir -p "$dir"
   cp "$tmp/summary.json" "$dir/summary.json.tmp" && mv "$dir/summary.json.tmp" "$dir/summary.json"
   echo "unknown: $1 $2 $(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['pooled']['sr'])" "$dir/summary.json")"
@@ -41,7 +46,9 @@ eval_one() {  # knowledge row local global
 
 for row in "${rows[@]}"; do
   parse_row "$row"
-  for knowledge in full observed; do
+  knowledges=(full observed)
+  [[ "$prior_rows" == *" $name "* ]] && knowledges+=(blurred)
+  for knowledge in "${knowledges[@]}"; do
     eval_one "$knowledge" "$name" "$local" "$global" &
     while (($(jobs -rp | wc -l) >= jobs)); do wait -n; done
   done

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """What not knowing the layout costs (issue 31): every planner of experiments/unknown/eval.sh on
 Table I's test split with the map known (RESULTS/eval/full/<row>) and with only what the robot
-has seen (RESULTS/eval/observed/<row>). Rows of one preset are pooled over their seeds: mean ±
+has seen (RESULTS/eval/observed/<row>), and for some rows also observed with a blurred prior
+(global.observed_prior blurred: RESULTS/eval/blurred/<row>). Rows of one preset are pooled over their seeds: mean ±
 the half-width of the 95 % t-interval over seeds, the observed - full difference paired by seed.
 Writes RESULTS/table.md and RESULTS/table.json. Standard library only.
 
@@ -60,8 +61,11 @@ def main(results):
         m = re.fullmatch(r"(.+?)-s(\d+)(-[a-z]+)?", row)
         family = (m.group(1) + (m.group(3) or "")) if m else row
         seed = int(m.group(2)) if m else None
-        groups.setdefault(family, {})[seed] = {"full": figures(os.path.join(full_dir, row)),
-                                               "observed": figures(observed)}
+        entry = {"full": figures(os.path.join(full_dir, row)), "observed": figures(observed)}
+        blurred = os.path.join(results, "eval", "blurred", row)
+        if os.path.exists(os.path.join(blurred, "summary.json")):
+            entry["blurred"] = figures(blurred)
+        groups.setdefault(family, {})[seed] = entry
     table = {}
     for family in list(LABELS) + sorted(set(groups) - set(LABELS)):
         if family not in groups:
@@ -73,6 +77,11 @@ def main(results):
             for knowledge in ("full", "observed"):
                 e[f"{knowledge}_{k}"] = interval([v[knowledge][k] for v in seeds.values()])
         e["diff_sr"] = interval([v["observed"]["sr"] - v["full"]["sr"] for v in seeds.values()])
+        if all("blurred" in v for v in seeds.values()):
+            for k in KEYS:
+                e[f"blurred_{k}"] = interval([v["blurred"][k] for v in seeds.values()])
+            e["prior_diff_sr"] = interval(
+                [v["blurred"]["sr"] - v["observed"]["sr"] for v in seeds.values()])
         table[family] = e
     lines = [
         "# What not knowing the layout costs: Table I's test split, map known vs. observed",
@@ -96,6 +105,25 @@ def main(results):
             f"{cell(e['full_co'])} | {cell(e['observed_co'])} | {cell(e['full_to'])} | "
             f"{cell(e['observed_to'])} | {cell(e['full_path_ratio'], 3)} | "
             f"{cell(e['observed_path_ratio'], 3)} | {cell(e['observed_discovery_replans'])} |")
+    prior = [(f, e) for f, e in table.items() if "blurred_sr" in e]
+    if prior:
+        lines += [
+            "", "## With a blurred prior", "",
+            "`global.observed_prior: blurred` (`prior_block_m` 0.5, `prior_cost` 20): before its",
+            "first ray the robot knows the map at 0.5 m, as a coarse floor plan; an unseen cell",
+            "costs 20 more times the share of non-free cells in its block. Δ SR: blurred − observed,",
+            "paired by seed.", "",
+            "| planner | seeds | SR full | SR observed | SR blurred | Δ SR | TO observed | TO blurred"
+            " | path observed | path blurred | disc. observed | disc. blurred |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for family, e in prior:
+            seeds = ",".join(str(s) for s in e["seeds"]) or "–"
+            lines.append(
+                f"| {e['label']} | {seeds} | {cell(e['full_sr'])} | {cell(e['observed_sr'])} | "
+                f"{cell(e['blurred_sr'])} | {cell(e['prior_diff_sr'])} | {cell(e['observed_to'])} | "
+                f"{cell(e['blurred_to'])} | {cell(e['observed_path_ratio'], 3)} | "
+                f"{cell(e['blurred_path_ratio'], 3)} | {cell(e['observed_discovery_replans'])} | "
+                f"{cell(e['blurred_discovery_replans'])} |")
     # Each file whole or not at all: written beside, then renamed.
     outputs = {"table.md": "\n".join(lines) + "\n",
                "table.json": json.dumps(table, indent=1, sort_keys=True) + "\n"}

@@ -67,7 +67,10 @@ WorldConfig LoadWorldConfig(const std::string& path, const std::vector<std::stri
   ApplyPolicySensor(root, policy_sensor, policy);
   if (HasAny(root, {"learner", "replay", "train", "checkpoint", "validation"}))
     return ConfigFromYaml<TrainConfig>(root);
-  if (HasAny(root, {"eval"})) return ResolveEvalConfig(ConfigFromYaml<EvalRunConfig>(root)).config;
+  if (HasAny(root, {"eval"})) {
+    RefuseKeysEvalSets(root);
+    return ResolveEvalConfig(ConfigFromYaml<EvalRunConfig>(root)).config;
+  }
   if (HasAny(root, {"dwa"})) return ConfigFromYaml<EvalRunConfig>(root);
   return ConfigFromYaml<WorldConfig>(root);
 }
@@ -76,6 +79,7 @@ pyb::object Evaluate(const std::string& config_path, const std::string& local,
                      const std::string& global, const std::vector<std::string>& overrides,
                      const std::string& out, bool force) {
   YAML::Node root = LoadRoot(config_path, overrides);
+  RefuseKeysEvalSets(root);
   // As `socnav eval --local L --global G`: the arguments win over the file and the overrides.
   if (!local.empty()) root["eval"]["local"] = local;
   if (!global.empty()) root["global"]["planner"] = global;

@@ -69,6 +69,10 @@ TEST(EvalCli, BadInputExitsTwoWithOneLine) {
   ExpectUsageError(Small(dir / "x") + " --local teleport", "teleport");
   ExpectUsageError(Small(dir / "x") + " --peds 3,x", "--peds");
   ExpectUsageError(Small(dir / "x") + " eval.episdes=3", "did you mean 'eval.episodes'");
+  // Keys eval sets itself, and the one the command sets: refused, not silently overwritten.
+  ExpectUsageError(Small(dir / "x") + " env.seed=3", "'env.seed' is set by eval from eval.seed");
+  ExpectUsageError(Small(dir / "x") + " crowd.peds_max=9", "from eval.peds");
+  ExpectUsageError(Small(dir / "x") + " global.mode=train", "'global.mode' is set by the command");
   ExpectUsageError(kBin + " eval /no/such/config.yaml --out " + (dir / "x").string(),
                    "no such config file");
   // A folder holding a partial run of another config.

@@ -43,7 +43,7 @@ fs::path WriteDeadEnd(const fs::path& dir) {
   return dir / "deadend.yaml";
 }
 
-WorldConfig DeadEndWorld(const std::string& knowledge) {
+WorldConfig DeadEndWorld(const std::string& knowledge, const std::string& prior) {
   WorldConfig c;
   c.env.threads = 1;
   c.crowd.peds_min = c.crowd.peds_max = 0;
@@ -51,6 +51,8 @@ WorldConfig DeadEndWorld(const std::string& knowledge) {
   c.episode.max_path_m = 31;
   c.episode.max_steps = 3000;
   c.global.map_knowledge = knowledge;
+  c.global.observed_prior = prior;
+  c.global.prior_cost = 100;  // a wall in the prior is worth a long detour
   c.global.planner = "astar";
   c.global.mode = "eval";
   return c;
@@ -61,8 +63,9 @@ struct DeadEndRun {
   double deepest_x = 0;  // the furthest the robot went along the spur A (x < 13 m)
 };
 
-DeadEndRun RunDeadEnd(const std::string& map, const std::string& knowledge) {
-  const WorldConfig world = DeadEndWorld(knowledge);
+DeadEndRun RunDeadEnd(const std::string& map, const std::string& knowledge,
+                      const std::string& prior = "none") {
+  const WorldConfig world = DeadEndWorld(knowledge, prior);
   BatchEnv env(world, 1, {map});
   env.set_auto_reset(false);
   Replanner replanner(world.global, env);
@@ -106,6 +109,19 @@ TEST(UnknownLayout, ObservedDiscoversTheDeadEndAndReplansWhereFullNeverEntersIt)
   EXPECT_GT(observed.deepest_x, 6.0) << "not knowing the layout, it first heads down the spur";
   // Not knowing costs path: the detour into the spur and back.
   EXPECT_GT(observed.record.path_length_m, full.record.path_length_m + 5.0);
+  fs::remove_all(dir);
+}
+
+TEST(UnknownLayout, ABlurredPriorShowsTheDeadEndsWallBeforeAnyRaySeesIt) {
+  const fs::path dir = testing::TempDir("deadend-prior");
+  const std::string map = WriteDeadEnd(dir).string();
+  const DeadEndRun prior = RunDeadEnd(map, "observed", "blurred");
+  EXPECT_TRUE(prior.record.success) << "steps " << prior.record.steps;
+  EXPECT_LT(prior.deepest_x, 3.0) << "the coarse floor plan shows the spur's end wall";
+  // It still discovers the walls' exact places (replanning around their bands), but it drives
+  // about the path it would with the map known, not the detour into the spur.
+  const DeadEndRun full = RunDeadEnd(map, "full");
+  EXPECT_LT(prior.record.path_length_m, full.record.path_length_m + 2.0);
   fs::remove_all(dir);
 }
 

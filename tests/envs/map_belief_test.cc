@@ -165,6 +165,32 @@ TEST(MapBelief, CostsBlockTheInflationBandOfSeenWallsAndOpaqueCells) {
   EXPECT_TRUE(belief.blocked(map.grid.Index(cx - 1, cy)));
 }
 
+TEST(MapBelief, BlurredPriorCostsUnseenCellsByTheWallsInTheirBlock) {
+  const PlanningMap map = Room();
+  const Sensor sensor{SensorConfig{}};
+  MapBelief belief;
+  belief.Reset(map, 0.5);
+  belief.SetBlurredPrior(map.grid, 0.5, 10.0);  // blocks of 5 x 5 cells
+  CostGrid cost;
+  belief.FillCost(&cost);
+  auto at = [&](int x, int y) { return cost.cost[size_t(map.grid.Index(x, y))]; };
+  EXPECT_FLOAT_EQ(at(12, 12), 1.5f);                 // a free block: the unknown cost alone
+  EXPECT_FLOAT_EQ(at(64, 32), 1.5f + 10.0f * 0.8f);  // 20 of its 25 cells are the inner wall
+  EXPECT_FLOAT_EQ(at(92, 42), 1.5f + 10.0f);         // the unexplored patch: not free
+  EXPECT_FLOAT_EQ(at(22, 61), 1.5f + 10.0f * 0.2f);  // one row of a thin wall
+  // Seen cells cost what they cost without a prior; the prior is the unseen cells' only.
+  SenseInto(sensor, map, belief, RobotPose{2.5, 6.5, 0.0});
+  belief.FillCost(&cost);
+  int cx, cy;
+  map.grid.WorldToCell(5.05, 6.5, &cx, &cy);
+  EXPECT_FLOAT_EQ(cost.cost[size_t(map.grid.Index(cx - 3, cy))], 1.0f);
+  EXPECT_EQ(cost.cost[size_t(map.grid.Index(cx - 2, cy))], CostGrid::kBlocked);
+  // Reset forgets it.
+  belief.Reset(map, 0.5);
+  belief.FillCost(&cost);
+  for (float c : cost.cost) ASSERT_FLOAT_EQ(c, 1.5f);
+}
+
 TEST(MapBelief, PathBlockedByASeenWallOnly) {
   const PlanningMap map = Room();
   const Sensor sensor{SensorConfig{}};

@@ -41,3 +41,21 @@ def test_paired_difference_over_seeds(tmp_path):
     md = open(os.path.join(base, "table.md")).read()
     assert "| DWA+PPP | – | 70.00 | 60.00 | -10.00 |" in md
     assert not any(n.endswith(".tmp") for n in os.listdir(base))
+
+
+def test_blurred_prior_rows_where_every_seed_has_one(tmp_path):
+    base = str(tmp_path / "unknown")
+    for seed, observed, blurred in ((0, 78.0, 81.0), (1, 86.0, 88.0)):
+        write(base, "full", f"observed-s{seed}-ppp", 90.0, 1.0, 0.0)
+        write(base, "observed", f"observed-s{seed}-ppp", observed, 1.2, 5.0)
+        write(base, "blurred", f"observed-s{seed}-ppp", blurred, 1.1, 2.0)
+    write(base, "full", "dwa-ppp", 70.0, 1.05, 0.0)
+    write(base, "observed", "dwa-ppp", 60.0, 1.3, 4.0)
+    subprocess.run([sys.executable, SCRIPT, base], check=True, capture_output=True)
+    table = json.load(open(os.path.join(base, "table.json")))
+    o = table["observed-ppp"]
+    assert abs(o["prior_diff_sr"][0] - 2.5) < 1e-9 and o["blurred_path_ratio"][0] == 1.1
+    assert "blurred_sr" not in table["dwa-ppp"]
+    md = open(os.path.join(base, "table.md")).read()
+    assert "## With a blurred prior" in md
+    assert "| general_observed+PPP (ours) | 0,1 | 90.00 ± 0.00 | 82.00 ± 50.82 | 84.50 ± 44.47 |" in md

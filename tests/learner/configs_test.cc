@@ -89,23 +89,27 @@ TEST(Configs, AMovedKeyNamesItsNewPlace) {
 }
 
 // A value is configured once: the rays encoder follows the sensor, the replay's "near" follows
-// the reward's radius; a contradicting explicit value is refused naming both keys.
+// the reward's radius; the old second keys are refused naming the one to use.
 TEST(Configs, DerivedValuesFollowTheirSource) {
-  const TrainConfig c = ResolveTrainConfig(
-      LoadConfig<TrainConfig>("", {"sensor.fov_deg=180", "reward.ped_avoidance_radius_m=1.5"}), "");
+  const TrainConfig c =
+      ResolveTrainConfig(LoadConfig<TrainConfig>("", {"sensor.fov_deg=180", "sensor.range_m=4",
+                                                      "sensor.map_resolution_m=0.05",
+                                                      "reward.ped_avoidance_radius_m=1.5"}),
+                         "");
   EXPECT_EQ(c.learner.rays.fov_deg, 180.0);
+  EXPECT_EQ(c.learner.rays.range_m, 4.0);
+  EXPECT_EQ(c.learner.rays.cell_m, 0.05);
   EXPECT_EQ(c.replay.near_ped_m, 1.5);
-  for (const auto& [bad, keys] :
-       {std::pair{std::vector<std::string>{"sensor.fov_deg=180", "learner.rays.fov_deg=120"},
-                  std::pair{"learner.rays.fov_deg", "sensor.fov_deg"}},
-        std::pair{std::vector<std::string>{"replay.near_ped_m=2"},
-                  std::pair{"replay.near_ped_m", "reward.ped_avoidance_radius_m"}}}) {
+  for (const auto& [bad, key] :
+       {std::pair{"learner.rays.fov_deg=120", "sensor.fov_deg"},
+        std::pair{"learner.rays.range_m=4", "sensor.range_m"},
+        std::pair{"learner.rays.cell_m=0.1", "sensor.map_resolution_m"},
+        std::pair{"replay.near_ped_m=2", "reward.ped_avoidance_radius_m"}}) {
     try {
-      ResolveTrainConfig(LoadConfig<TrainConfig>("", bad), "");
-      ADD_FAILURE() << "accepted";
+      LoadConfig<TrainConfig>("", {bad});
+      ADD_FAILURE() << bad << " accepted";
     } catch (const ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(keys.first), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(keys.second), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
     }
   }
 }

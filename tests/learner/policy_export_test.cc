@@ -42,6 +42,7 @@ TEST(CheckpointKeys, AnOldHeaderIsReadUnderTheNewNames) {
   EXPECT_EQ(policy->config().bc.decay_updates, 100);
   EXPECT_EQ(FlatSensor(policy->spec().sensor).at("memory.steps"), "5");
   EXPECT_EQ(FlatSensor(policy->spec().sensor).count("ped_memory_steps"), 0u);
+  EXPECT_EQ(policy->config().rays.fov_deg, 90.0);  // from its config section's learner.rays
   // Resuming from it: the learner built from today's config accepts it.
   SacLearner learner(policy->config(), policy->spec());
   learner.Load(OldCheckpoint());
@@ -66,6 +67,21 @@ TEST(CheckpointKeys, OldKeysInAConfigNameTheirNewPlace) {
   EXPECT_NE(refusal("sensor.ped_memory_steps=50").find("use 'sensor.memory.steps'"),
             std::string::npos);
   EXPECT_EQ(refusal("sensor.memory.steps=50"), "");
+}
+
+// The rays encoder's sensor values are configured as sensor.* only; a checkpoint keeps them in
+// its header, so a policy trained with a 180-degree view still reads its rays over 180 degrees.
+TEST(CheckpointKeys, TheRaysSensorValuesTravelInTheHeader) {
+  const TrainConfig c = ResolveTrainConfig(
+      LoadConfig<TrainConfig>("", {"sensor.fov_deg=180", "sensor.range_m=4", "learner.hidden=[8]"}),
+      "");
+  SacLearner learner(c.learner, ObsSpec{});
+  const fs::path path = testing::TempDir("rays_header") / "learner.ckpt";
+  learner.Save(path);
+  const auto policy = SacPolicy::FromCheckpoint(path);
+  EXPECT_EQ(policy->config().rays.fov_deg, 180.0);
+  EXPECT_EQ(policy->config().rays.range_m, 4.0);
+  EXPECT_EQ(policy->config().rays.cell_m, c.sensor.map_resolution_m);
 }
 
 TEST(PolicyExport, ActsAsItsCheckpointInAFractionOfTheSize) {

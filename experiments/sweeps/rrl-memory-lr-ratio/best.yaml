@@ -44,9 +44,9 @@ learner:
   log_std_max: 2
   freeze_encoder: false
   bc: {weight: 1, decay_updates: 0, demos: teachers}
-  rays: {count: 45, fov_deg: 90, range_m: 5, cell_m: 0.1}
+  rays: {count: 45}
 replay: {capacity: 1000000, sampling: uniform, priority_collision: 4, priority_near_ped: 3.5, priority_other: 2.5,
-  near_ped_m: 1, final_capacity: 0, seed: 1200}
+  final_capacity: 0, seed: 1200}
 train:
   name: rrl-memory-lr-ratio-best
   num_envs: 32
@@ -76,7 +76,6 @@ validation:
   baselines: [straight]
 global:
   planner: none
-  mode: eval
   latency_steps: 2
   threads: 1
   queue_capacity: 256
