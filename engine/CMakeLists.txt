@@ -8,6 +8,7 @@ add_library(socnav_engine
   report.cc
   animation.cc
   policies.cc
+  policy_registry.cc
   takeover.cc
   records.cc
   progress.cc

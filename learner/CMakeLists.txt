@@ -1,5 +1,6 @@
-# learner: SAC, its encoders and replay. The only module that includes torch: networks.cc and
-# sac.cc (SAC), dist.cc (c10d); every header but networks.h (internal) is torch-free.
+# learner: SAC, its encoders and replay. The only module that includes torch: networks.cc,
+# tensor_util.cc and sac.cc (SAC), dist.cc (c10d); every header but networks.h and tensor_util.h
+# (internal) is torch-free.
 find_package(Torch REQUIRED)
 find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 of the parameters (checkpoint info)
 # Gloo (libgloo-dev), which Debian's libtorch_cpu links: c10d's ProcessGroupGloo needs its headers.
@@ -11,7 +12,9 @@ add_library(socnav_learner
   networks.cc
   checkpoint_format.cc
   shard_pool.cc
+  tensor_util.cc
   sac.cc
+  checkpoint_info.cc
   bench.cc
   train.cc
   train_metrics.cc

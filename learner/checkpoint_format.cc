@@ -4,7 +4,9 @@
 
 #include "core/config.h"
 #include "core/error.h"
+#include "core/files.h"
 #include "core/rng.h"
+#include "learner/sac.h"
 
 namespace socnav {
 namespace {
@@ -165,6 +167,11 @@ std::string ArchitectureMismatch(const ParsedCheckpoint& p, const SacConfig& c,
     if (!ours[kv.first.as<std::string>()])
       add(kv.first.as<std::string>(), EmitFlow(kv.second), "absent");
   return diff;
+}
+
+std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint) {
+  const ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
+  return p.spec.sensor;
 }
 
 }  // namespace socnav

@@ -1,10 +1,10 @@
 // The SAC learner: its update, inference copies, checkpoints (the payload; the container is
-// learner/checkpoint_format.cc) and weight averaging. Networks: learner/networks.h.
+// learner/checkpoint_format.cc) and weight averaging. Networks: learner/networks.h; tensor
+// helpers (devices, noise, gradient all-reduce, digests): learner/tensor_util.h.
 #include "learner/sac.h"
 
 #include <dlfcn.h>
 #include <malloc.h>
-#include <openssl/evp.h>
 #include <torch/torch.h>
 #include <yaml-cpp/yaml.h>
 
@@ -20,9 +20,9 @@
 #include "core/rng.h"
 #include "envs/sensor.h"
 #include "learner/checkpoint_format.h"
-#include "learner/checkpoint_info.h"
 #include "learner/networks.h"
 #include "learner/shard_pool.h"
+#include "learner/tensor_util.h"
 
 namespace socnav {
 namespace {
@@ -35,27 +35,6 @@ constexpr uint64_t kUpdateStream = 0x0d;
 constexpr uint64_t kLearnerActStream = 0xac;
 constexpr uint64_t kPolicyActStream = 0x90;
 
-torch::Device ResolveDevice(const std::string& name) {
-  if (name == "cuda") {
-    if (!torch::cuda::is_available())
-      throw ConfigError(
-          "learner.device=cuda: this libtorch sees no CUDA device (a CPU-only build or no GPU "
-          "visible); use learner.device=cpu");
-    return torch::Device(torch::kCUDA, 0);
-  }
-  return torch::Device(torch::kCPU);
-}
-
-// n x dim standard normals from a counter-keyed stream, on the device.
-Tensor Noise(uint64_t seed, uint64_t stream, uint64_t call, int64_t n, int64_t dim,
-             torch::Device device) {
-  Tensor t = torch::empty({n, dim}, torch::kFloat);
-  float* p = t.data_ptr<float>();
-  Rng rng(seed, stream, call);
-  for (int64_t i = 0; i < n * dim; ++i) p[i] = float(rng.Normal());
-  return device.is_cpu() ? t : t.to(device);
-}
-
 // An update's noise (2b rows: the next actions', then the policy's). With data parallelism rank
 // r of N takes its rows of the whole effective batch's draw (2Nb rows), so that N ranks on N
 // batch shards draw what one process on their union would.
@@ -66,67 +45,6 @@ Tensor UpdateNoise(uint64_t seed, uint64_t call, int64_t b, int rank, int world,
   const Tensor t = Noise(seed, kUpdateStream, call, 2 * all, kActionDim, torch::kCPU);
   const Tensor mine = torch::cat({t.narrow(0, rank * b, b), t.narrow(0, all + rank * b, b)}, 0);
   return mine.to(device);
-}
-
-// Data parallelism: the gradients of one optimiser's parameters, flattened into one buffer,
-// averaged over the ranks and copied back before the step. A parameter without a gradient gets
-// zeros, so every rank applies the same step.
-void ReduceGradients(torch::optim::Optimizer& opt, GradientReducer* reducer) {
-  if (!reducer) return;
-  torch::NoGradGuard guard;
-  std::vector<Tensor> grads;
-  for (auto& group : opt.param_groups())
-    for (auto& p : group.params()) {
-      if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
-      grads.push_back(p.grad());
-    }
-  if (grads.empty()) return;
-  std::vector<Tensor> flat_parts;
-  for (const auto& g : grads) flat_parts.push_back(g.reshape({-1}).to(torch::kCPU, torch::kFloat));
-  Tensor flat = torch::cat(flat_parts).contiguous();
-  reducer->AllReduceMean(flat.data_ptr<float>(), flat.numel());
-  int64_t at = 0;
-  for (auto& g : grads) {
-    g.copy_(flat.narrow(0, at, g.numel()).view_as(g));
-    at += g.numel();
-  }
-}
-
-// SHA-256 over named tensors: each name, shape and its float32 bytes, in the given order.
-std::string Sha256Hex(const std::vector<std::pair<std::string, Tensor>>& tensors) {
-  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
-  EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr);
-  for (const auto& [name, t] : tensors) {
-    const Tensor c = t.detach().to(torch::kCPU, torch::kFloat).contiguous();
-    EVP_DigestUpdate(ctx, name.data(), name.size() + 1);  // with its NUL: names stay apart
-    for (int64_t d : c.sizes()) EVP_DigestUpdate(ctx, &d, sizeof d);
-    EVP_DigestUpdate(ctx, c.data_ptr<float>(), size_t(c.numel()) * sizeof(float));
-  }
-  unsigned char md[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  EVP_DigestFinal_ex(ctx, md, &len);
-  EVP_MD_CTX_free(ctx);
-  std::string hex;
-  char b[3];
-  for (unsigned int i = 0; i < len; ++i) {
-    std::snprintf(b, sizeof b, "%02x", md[i]);
-    hex += b;
-  }
-  return hex;
-}
-
-// The named parameters of `modules` (prefixing each with its module's key), in order.
-std::vector<std::pair<std::string, Tensor>> NamedParams(
-    const std::vector<std::pair<std::string, const nn::Module*>>& modules) {
-  std::vector<std::pair<std::string, Tensor>> out;
-  for (const auto& [key, m] : modules)
-    for (const auto& p : m->named_parameters()) out.emplace_back(key + "." + p.key(), p.value());
-  return out;
-}
-
-void WriteActions(const Tensor& a, float* out) {
-  const Tensor c = a.to(torch::kCPU).contiguous();
-  std::memcpy(out, c.data_ptr<float>(), sizeof(float) * size_t(c.numel()));
 }
 
 }  // namespace
@@ -286,11 +204,6 @@ void ExportPolicy(const std::filesystem::path& checkpoint, const std::filesystem
   h["kind"] = kPolicyKind;
   h["exported_from"] = checkpoint.filename().string();
   WriteFileAtomic(out, WriteContainer(h, payload.str()));
-}
-
-std::string CheckpointSensorYaml(const std::filesystem::path& checkpoint) {
-  const ParsedCheckpoint p = ParseCheckpoint(ReadFile(checkpoint), checkpoint.string());
-  return p.spec.sensor;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -754,49 +667,6 @@ std::string SacLearner::ParamsSha256() const {
                             {"target_critic", m.target_critic.ptr().get()}});
   named.emplace_back("log_alpha", m.log_alpha);
   return Sha256Hex(named);
-}
-
-// `socnav checkpoint info` (learner/checkpoint_info.h).
-nlohmann::json CheckpointInfo(const std::filesystem::path& path) {
-  const std::string data = ReadFile(path);
-  const ParsedCheckpoint p = ParseCheckpoint(data, path.string());
-  const std::string kind = p.header["kind"].as<std::string>("");
-  if (kind != kLearnerKind && kind != kPolicyKind)
-    throw InputError(path.string(), "unknown checkpoint kind '" + kind + "'");
-  nlohmann::json j;
-  j["file"] = path.string();
-  j["bytes"] = data.size();
-  j["kind"] = kind;
-  j["format"] = kCkptVersion;
-  j["encoder"] = p.config.encoder;
-  j["map_cells"] = p.spec.map_cells;
-  j["vector_size"] = p.spec.vector_size;
-  j["hidden"] = p.config.hidden;
-  j["architecture_digest"] = DigestHex(EmitFlow(ArchitectureNode(p.config, p.spec)));
-  j["config_digest"] = DigestHex(EmitFlow(p.header["config"]));
-  nlohmann::json counters = nlohmann::json::object();
-  for (const auto& kv : p.header["counters"])
-    counters[kv.first.as<std::string>()] = kv.second.as<int64_t>();
-  j["counters"] = counters;
-  j["env_steps"] = counters.value("env_steps", int64_t(0));
-  j["updates"] = p.header["updates"].as<int64_t>(0);
-  j["world_size"] = counters.value("world_size", int64_t(1));
-  const std::unique_ptr<SacPolicy> policy = SacPolicy::FromCheckpoint(path, "cpu");
-  j["policy_sha256"] = policy->ParamsSha256();
-  nlohmann::json sizes;
-  sizes["policy"] = policy->num_parameters();  // encoder and actor
-  if (kind == kPolicyKind) {
-    j["params_sha256"] = j["policy_sha256"];
-  } else {
-    SacConfig c = p.config;
-    c.device = "cpu";
-    SacLearner learner(c, p.spec);
-    learner.LoadFromString(data, path.string());
-    j["params_sha256"] = learner.ParamsSha256();
-    sizes["learner"] = learner.num_parameters();  // encoder, actor and critics (no targets)
-  }
-  j["parameters"] = sizes;
-  return j;
 }
 
 }  // namespace socnav
