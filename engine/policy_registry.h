@@ -1,6 +1,6 @@
 #pragma once
 // Local planners registered by higher layers: the engine must not depend on learner/, so the
-// learner registers "sac" here (learner/train.h: RegisterSacLocalPolicy) and MakeLocalPolicy
+// learner registers "sac" here (learner/sac_planner.h: RegisterSacLocalPolicy) and MakeLocalPolicy
 // resolves "sac:<checkpoint>" through it.
 #include <functional>
 #include <memory>

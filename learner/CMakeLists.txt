@@ -16,6 +16,7 @@ add_library(socnav_learner
   sac.cc
   checkpoint_info.cc
   bench.cc
+  train_config.cc
   train.cc
   train_metrics.cc
   collector.cc

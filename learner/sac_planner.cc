@@ -1,11 +1,12 @@
-// `sac:<checkpoint>` and `sac-sample:<checkpoint>` as local planners (learner/train.h,
-// RegisterSacLocalPolicy).
+// `sac:<checkpoint>` and `sac-sample:<checkpoint>` as local planners (RegisterSacLocalPolicy).
+#include "learner/sac_planner.h"
+
 #include <memory>
 
 #include "core/error.h"
 #include "engine/policy_registry.h"
 #include "learner/sac.h"
-#include "learner/train.h"
+#include "learner/train_config.h"
 
 namespace socnav {
 namespace {

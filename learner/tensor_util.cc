@@ -23,7 +23,7 @@ torch::Device ResolveDevice(const std::string& name) {
 
 // n x dim standard normals from a counter-keyed stream, on the device.
 torch::Tensor Noise(uint64_t seed, uint64_t stream, uint64_t call, int64_t n, int64_t dim,
-             torch::Device device) {
+                    torch::Device device) {
   torch::Tensor t = torch::empty({n, dim}, torch::kFloat);
   float* p = t.data_ptr<float>();
   Rng rng(seed, stream, call);

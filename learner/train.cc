@@ -17,66 +17,16 @@
 #include "core/files.h"
 #include "core/rng.h"
 #include "engine/progress.h"
-#include "envs/map_loaders.h"
-#include "envs/scenes.h"
 #include "learner/collector.h"
 #include "learner/paced_learner.h"
 #include "learner/replay.h"
 #include "learner/run_folder.h"
 #include "learner/sac.h"
 #include "learner/train_metrics.h"
+#include "learner/validation.h"
 
 namespace socnav {
 namespace fs = std::filesystem;
-
-TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& config_path) {
-  TrainConfig c = input;
-  if (c.train.name.empty())
-    c.train.name = config_path.empty() ? "train" : fs::path(config_path).stem().string();
-  // Plans apply as soon as they are ready and collection never waits; the synchronous mode
-  // uses the fixed latency of evaluation instead, so that the run is reproducible.
-  c.global.mode = c.train.synchronous ? "eval" : "train";
-  c.env.split = "train";
-  if (c.env.scenes == "auto")
-    c.env.scenes = ResolveAutoSceneSet("train", ResolveMapsDir(c.maps.dir));
-  // One thread budget (train.threads), shared by need: collection and the learner each get all
-  // of it unless set explicitly. Each side sleeps while it waits for the other (the learner's
-  // shard threads on a condition variable, the env threads after their parallel region), so
-  // a learner-bound run (updates_per_step high) gives the learner every core and a
-  // collection-bound one gives collection every core.
-  int budget =
-      c.train.threads > 0 ? c.train.threads : std::max(1, int(std::thread::hardware_concurrency()));
-  // A data-parallel rank takes its share of the node's budget.
-  const int local_ranks = DistEnvFromEnvironment().local_world_size;
-  if (local_ranks > 1) budget = std::max(1, budget / local_ranks);
-  if (c.learner.torch_threads == 0) c.learner.torch_threads = budget;
-  if (c.env.threads == 0) c.env.threads = budget;
-  const int used = std::max(c.env.threads, c.learner.torch_threads);
-  if (c.train.threads > 0 && local_ranks == 1 && used > c.train.threads)
-    throw ConfigError("config: env.threads (" + std::to_string(c.env.threads) +
-                      ") and learner.torch_threads (" + std::to_string(c.learner.torch_threads) +
-                      ") need " + std::to_string(used) + " threads, more than train.threads (" +
-                      std::to_string(c.train.threads) + ")");
-  CheckWorldConfig(c);
-  if (c.train.mean_action_fraction + c.train.straight_fraction > 1.0)
-    throw ConfigError("config: train.mean_action_fraction + train.straight_fraction is above 1");
-  ParseTakeoverMode(c.train.teacher.mode, "train.teacher.mode");
-  const bool takeover_demos = c.train.teacher.stall_steps > 0 && c.train.mean_action_fraction > 0;
-  const bool straight_demos = c.learner.bc.demos == "teachers" && c.train.straight_fraction > 0;
-  if (c.learner.bc.weight > 0 && !takeover_demos && !straight_demos)
-    throw ConfigError(
-        "config: learner.bc.weight needs demonstrations: train.teacher.stall_steps with "
-        "train.mean_action_fraction, or learner.bc.demos=teachers with train.straight_fraction");
-  // Values configured once, elsewhere: the rays encoder sees what the sensor sees, and the
-  // replay's "near a pedestrian" is the reward's avoidance radius.
-  c.learner.rays.fov_deg = c.sensor.fov_deg;
-  c.learner.rays.range_m = c.sensor.range_m;
-  c.learner.rays.cell_m = c.sensor.map_resolution_m;
-  c.replay.near_ped_m = c.reward.ped_avoidance_radius_m;
-  if (c.validation.peds.empty()) throw ConfigError("config: validation.peds is empty");
-  if (c.validation.modes.empty()) throw ConfigError("config: validation.modes is empty");
-  return c;
-}
 
 // -----------------------------------------------------------------------------------------------
 namespace {

@@ -1,7 +1,10 @@
-// Validation of a training run (learner/train.h): the `socnav eval` code path on the val split.
+// Validation of a training run (learner/validation.h): the `socnav eval` code path on the val
+// split.
+#include "learner/validation.h"
+
 #include "core/error.h"
 #include "engine/eval.h"
-#include "learner/train.h"
+#include "learner/sac_planner.h"
 
 namespace socnav {
 namespace fs = std::filesystem;

@@ -12,6 +12,7 @@
 #include "core/config.h"
 #include "core/error.h"
 #ifdef SOCNAV_WITH_LEARNER
+#include "learner/sac_planner.h"
 #include "learner/train.h"
 #endif
 

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "learner/replay.h"
 #include "learner/sac.h"
+#include "learner/sac_planner.h"
 #include "learner/train.h"
 #include "python/src/common.h"
 

@@ -11,6 +11,7 @@
 #include "core/rng.h"
 #include "engine/eval.h"
 #include "learner/sac.h"
+#include "learner/sac_planner.h"
 #include "learner/train.h"
 #include "tests/test_util.h"
 

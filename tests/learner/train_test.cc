@@ -16,6 +16,7 @@
 #include "engine/local_policy.h"
 #include "learner/replay.h"
 #include "learner/sac.h"
+#include "learner/sac_planner.h"
 #include "learner/tb_writer.h"
 #include "tests/test_util.h"
 
