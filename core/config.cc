@@ -110,6 +110,32 @@ YAML::Node LoadFileTree(const std::filesystem::path& path, int depth) {
 
 }  // namespace
 
+namespace {
+
+void Flatten(const YAML::Node& node, const std::string& prefix,
+             std::map<std::string, std::string>* out) {
+  for (const auto& kv : node) {
+    const std::string key = prefix + kv.first.as<std::string>();
+    if (kv.second.IsMap()) {
+      Flatten(kv.second, key + ".", out);
+    } else if (kv.second.IsScalar()) {
+      (*out)[key] = kv.second.as<std::string>();
+    } else {
+      YAML::Emitter e;
+      e << YAML::Flow << kv.second;
+      (*out)[key] = e.c_str();
+    }
+  }
+}
+
+}  // namespace
+
+std::map<std::string, std::string> FlattenYaml(const std::string& yaml) {
+  std::map<std::string, std::string> out;
+  if (!yaml.empty()) Flatten(YAML::Load(yaml), "", &out);
+  return out;
+}
+
 void ApplyOverride(YAML::Node& root, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -183,6 +184,10 @@ class ConfigWriter {
 // A file may start with `extends: other.yaml` (relative to itself) to inherit another preset.
 YAML::Node LoadYamlTree(const std::filesystem::path& path,
                         const std::vector<std::string>& overrides);
+
+// A YAML document as dotted keys and their values ("learner.hidden" -> "[256, 256]"): lists and
+// scalars as YAML text.
+std::map<std::string, std::string> FlattenYaml(const std::string& yaml);
 
 // Sets `dotted.key` to `value` (parsed as YAML) in `root`; a malformed override is an error.
 void ApplyOverride(YAML::Node& root, const std::string& assignment);

@@ -10,25 +10,8 @@ ObsSpec ObsSpecOf(const BatchEnv& env) {
   return {env.map_cells(), env.vector_size(), ConfigToYaml(env.config().sensor)};
 }
 
-namespace {
-
-void Flatten(const YAML::Node& node, const std::string& prefix,
-             std::map<std::string, std::string>* out) {
-  for (const auto& kv : node) {
-    const std::string key = prefix + kv.first.as<std::string>();
-    if (kv.second.IsMap())
-      Flatten(kv.second, key + ".", out);
-    else
-      (*out)[key] = kv.second.as<std::string>();
-  }
-}
-
-}  // namespace
-
 std::map<std::string, std::string> FlatSensor(const std::string& sensor_yaml) {
-  std::map<std::string, std::string> out;
-  if (!sensor_yaml.empty()) Flatten(YAML::Load(sensor_yaml), "", &out);
-  return out;
+  return FlattenYaml(sensor_yaml);
 }
 
 std::string ObservationMismatch(const ObsSpec& checkpoint, const ObsSpec& here) {

@@ -150,7 +150,7 @@ Trainer::Trainer(const TrainConfig& cfg, const TrainOptions& options, DistGroup*
 
   if (rank_ == 0) {
     fs::create_directories(folder().checkpoints());
-    WriteFileAtomic(folder().dir() / "config.yaml", ConfigToYaml(cfg));
+    WriteFileAtomic(folder().dir() / "config.yaml", RunConfigYaml(cfg));
     metrics_ = std::make_unique<MetricsLog>(folder().dir());
   }
   env_steps_ = counters["env_steps"];

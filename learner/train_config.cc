@@ -60,4 +60,45 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
   return c;
 }
 
+namespace {
+
+bool Operational(const std::string& key) {
+  static const char* const kPrefixes[] = {
+      "train.name",     "train.threads",         "train.budget_",      "train.log_interval",
+      "checkpoint.",    "validation.num_envs",   "validation.threads", "dist.",
+      "maps.",          "env.threads",           "env.seed",           "learner.seed",
+      "learner.device", "learner.torch_threads", "replay.seed",        "replay.final_capacity",
+      "global.threads", "global.queue_capacity"};
+  for (const char* p : kPrefixes)
+    if (key.rfind(p, 0) == 0) return true;
+  return false;
+}
+
+}  // namespace
+
+std::vector<std::string> ProtocolDifferences(const TrainConfig& config) {
+  const auto ours = FlattenYaml(ConfigToYaml(config));
+  const auto protocol = FlattenYaml(ConfigToYaml(TrainConfig{}));
+  std::vector<std::string> out;
+  for (const auto& [key, value] : ours) {
+    if (Operational(key)) continue;
+    const auto it = protocol.find(key);
+    const std::string theirs = it == protocol.end() ? "(none)" : it->second;
+    if (theirs != value) out.push_back(key + ": " + value + " (protocol: " + theirs + ")");
+  }
+  return out;
+}
+
+std::string RunConfigYaml(const TrainConfig& config) {
+  const std::vector<std::string> diff = ProtocolDifferences(config);
+  std::string text = "# The resolved config of this run. ";
+  if (diff.empty()) {
+    text += "It keeps the protocol's values.\n";
+  } else {
+    text += "Where it differs from the protocol's values (operational keys left out):\n";
+    for (const std::string& line : diff) text += "#   " + line + "\n";
+  }
+  return text + ConfigToYaml(config);
+}
+
 }  // namespace socnav

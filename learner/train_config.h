@@ -151,4 +151,13 @@ struct TrainConfig : WorldConfig {
 // Validated copy with the derived values (global.mode "train", env.split "train", the name).
 TrainConfig ResolveTrainConfig(const TrainConfig& config, const std::string& config_path);
 
+// What a run's config changes from the protocol's values (the built-in defaults; see
+// ../shared/docs/protocol.md): "key: ours (protocol: theirs)", one per differing key, sorted.
+// The operational keys (names, threads, seeds, budgets, log and checkpoint intervals, folders,
+// devices, data parallelism) are left out: they do not change what is trained.
+std::vector<std::string> ProtocolDifferences(const TrainConfig& config);
+
+// config.yaml's text: ProtocolDifferences as a comment block, then the resolved config.
+std::string RunConfigYaml(const TrainConfig& config);
+
 }  // namespace socnav

@@ -1,5 +1,5 @@
 // The sac: and sac-sample: local planners, acting from a training run's checkpoints.
-#include "learner/train.h"
+#include "learner/sac_planner.h"
 
 #include <gtest/gtest.h>
 
@@ -17,10 +17,10 @@
 #include "engine/local_policy.h"
 #include "learner/replay.h"
 #include "learner/sac.h"
-#include "learner/sac_planner.h"
 #include "learner/tb_writer.h"
-#include "tests/test_util.h"
+#include "learner/train.h"
 #include "tests/learner/train_fixture.h"
+#include "tests/test_util.h"
 
 namespace socnav {
 namespace {

@@ -1,6 +1,4 @@
 // The training config: the thread budget, automatic scenes, bad keys, every preset.
-#include "learner/train.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,8 +17,9 @@
 #include "learner/sac.h"
 #include "learner/sac_planner.h"
 #include "learner/tb_writer.h"
-#include "tests/test_util.h"
+#include "learner/train.h"
 #include "tests/learner/train_fixture.h"
+#include "tests/test_util.h"
 
 namespace socnav {
 namespace {
@@ -108,6 +107,23 @@ TEST(TrainConfigTest, PresetsLoad) {
        "learner.batch_size=384", "train.updates_per_step=0.05", "train.budget_steps=1300000",
        "train.budget_minutes=0", "validation.interval_steps=250000"});
   EXPECT_EQ(ConfigToYaml(tuned), ConfigToYaml(memory));
+}
+
+// config.yaml says what a run changes from the protocol's values, and only that.
+TEST(TrainConfigTest, ProtocolDifferencesListWhatARunChanges) {
+  EXPECT_TRUE(ProtocolDifferences(ResolveTrainConfig(TrainConfig{}, "")).empty());
+  const TrainConfig c = ResolveTrainConfig(
+      LoadConfig<TrainConfig>("", {"reward.ped_avoidance_radius_m=0.6", "train.threads=1",
+                                   "learner.hidden=[64, 64]", "env.seed=7"}),
+      "x");
+  const std::vector<std::string> diff = ProtocolDifferences(c);
+  ASSERT_EQ(diff.size(), 2u) << ::testing::PrintToString(diff);
+  EXPECT_EQ(diff[0], "learner.hidden: [64, 64] (protocol: [256, 256])");
+  EXPECT_EQ(diff[1], "reward.ped_avoidance_radius_m: 0.6 (protocol: 1)");
+  const std::string text = RunConfigYaml(c);
+  EXPECT_EQ(text.rfind("# The resolved config of this run.", 0), 0u);
+  EXPECT_NE(text.find("#   reward.ped_avoidance_radius_m: 0.6 (protocol: 1)\n"), std::string::npos);
+  EXPECT_EQ(ConfigToYaml(ConfigFromYaml<TrainConfig>(YAML::Load(text))), ConfigToYaml(c));
 }
 
 }  // namespace

@@ -1,6 +1,4 @@
 // Resuming a training run: counters, replay, the synchronous mode, and what is refused.
-#include "learner/train.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,8 +17,9 @@
 #include "learner/sac.h"
 #include "learner/sac_planner.h"
 #include "learner/tb_writer.h"
-#include "tests/test_util.h"
+#include "learner/train.h"
 #include "tests/learner/train_fixture.h"
+#include "tests/test_util.h"
 
 namespace socnav {
 namespace {

@@ -35,6 +35,9 @@ TEST_F(TrainTest, ShortRunWritesConfigMetricsAndCheckpoints) {
   // The resolved config reads back as the same config.
   const TrainConfig back = LoadConfig<TrainConfig>(dir / "config.yaml");
   EXPECT_EQ(ConfigToYaml(back), ConfigToYaml(SmallConfig()));
+  // Its head says what the run changes from the protocol.
+  EXPECT_NE(ReadFile(dir / "config.yaml").find("#   learner.encoder: vector (protocol: rays)\n"),
+            std::string::npos);
   // One metrics line per 200 env steps, with the documented keys.
   const auto lines = ReadMetrics(dir);
   ASSERT_EQ(lines.size(), 4u);
