@@ -4,10 +4,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <string>
+#include <system_error>
+#include <thread>
 
 namespace socnav::testing {
 
@@ -77,6 +82,50 @@ inline std::filesystem::path WriteRosRoom(const std::filesystem::path& dir, doub
                resolution_m);
   std::fclose(f);
   return yaml;
+}
+
+// Spawn-and-wait. Each wait returns whether it happened in time, for the test to assert: a
+// timeout fails where it happens, not later on a missing file.
+
+// `command` through /bin/sh in the background, `vars` added to its environment, its output
+// (stdout and stderr) into `log`; returns its pid.
+inline pid_t Spawn(const std::string& command, const std::filesystem::path& log,
+                   const std::map<std::string, std::string>& vars = {}) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    for (const auto& [k, v] : vars) setenv(k.c_str(), v.c_str(), 1);
+    const std::string cmd = "exec " + command + " > " + log.string() + " 2>&1";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), (char*)nullptr);
+    _exit(127);
+  }
+  return pid;
+}
+
+// Polls `ready` every 5 ms; false when it is still not true after `seconds`.
+inline bool WaitUntil(const std::function<bool()>& ready, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!ready()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+// True once `path` exists and is not empty.
+inline bool WaitForFile(const std::filesystem::path& path, double seconds) {
+  return WaitUntil(
+      [&] {
+        std::error_code ec;
+        return std::filesystem::exists(path, ec) && std::filesystem::file_size(path, ec) > 0;
+      },
+      seconds);
+}
+
+// The exit status of `pid` (128 + signal when killed), or -1 when it did not end in `seconds`.
+inline int WaitFor(pid_t pid, double seconds) {
+  int st = 0;
+  if (!WaitUntil([&] { return waitpid(pid, &st, WNOHANG) == pid; }, seconds)) return -1;
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
 }
 
 }  // namespace socnav::testing

@@ -86,26 +86,23 @@ TEST(EvalCli, InterruptThenResumeMatchesAWholeRun) {
   ASSERT_EQ(RunCommand(cmd).status, 0);
   // Start the same run elsewhere, interrupt it once it has saved an episode, then resume.
   const fs::path out = dir / "cut";
-  const std::string cut =
-      Small(out, 4) + " --local straight --envs 2 --quiet > " + (dir / "log").string() + " 2>&1";
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + cut).c_str(), (char*)nullptr);
-    _exit(127);
-  }
+  const pid_t pid =
+      testing::Spawn(Small(out, 4) + " --local straight --envs 2 --quiet", dir / "log");
+  ASSERT_GT(pid, 0);
   // Wait for the first saved episode (or the end of the run): a SIGINT sent before the handler
   // is installed would kill it outright, which is what a loaded machine once made of a fixed
   // 4 s wait.
   const auto partial = out / "episodes.partial.jsonl";
   int status = 0;
   bool exited = false;
-  for (int i = 0; i < 60000 && !exited; ++i) {  // 2 minutes at most
-    std::error_code ec;
-    if (fs::exists(partial, ec) && fs::file_size(partial, ec) > 0) break;
-    exited = waitpid(pid, &status, WNOHANG) == pid;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
+  ASSERT_TRUE(testing::WaitUntil(
+      [&] {
+        std::error_code ec;
+        exited = waitpid(pid, &status, WNOHANG) == pid;
+        return exited || (fs::exists(partial, ec) && fs::file_size(partial, ec) > 0);
+      },
+      120))
+      << ReadFile(dir / "log");
   if (!exited) {
     kill(pid, SIGINT);
     waitpid(pid, &status, 0);

@@ -87,21 +87,18 @@ TEST(TrainCli, ResumesAfterAKill) {
   const fs::path out = dir / "run";
   const std::string cmd = Small(out) +
                           " validation.interval_steps=0 checkpoint.interval_steps=200"
-                          " checkpoint.replay=true --budget-steps 1000000 > " +
-                          (dir / "log").string() + " 2>&1";
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), (char*)nullptr);
-    _exit(127);
-  }
+                          " checkpoint.replay=true --budget-steps 1000000";
+  const pid_t pid = testing::Spawn(cmd, dir / "log");
+  ASSERT_GT(pid, 0);
   // Kill it a little after its third checkpoint (the next one is then often being written).
   const fs::path latest = out / "checkpoints" / "latest";
-  for (int i = 0; i < 3000; ++i) {
-    std::error_code ec;
-    if (fs::exists(latest, ec) && ReadFile(latest).find("600") != std::string::npos) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+  ASSERT_TRUE(testing::WaitUntil(
+      [&] {
+        std::error_code ec;
+        return fs::exists(latest, ec) && ReadFile(latest).find("600") != std::string::npos;
+      },
+      60))
+      << ReadFile(dir / "log");
   std::this_thread::sleep_for(std::chrono::milliseconds(30));
   kill(pid, SIGKILL);
   int status = 0;
@@ -126,21 +123,11 @@ TEST(TrainCli, ResumesAfterAKill) {
 TEST(TrainCli, SigintCheckpointsAndResumeContinues) {
   const fs::path dir = testing::TempDir("train_cli_sigint");
   const fs::path out = dir / "run";
-  const std::string cmd = Small(out) + " validation.interval_steps=0 --budget-steps 1000000 > " +
-                          (dir / "log").string() + " 2>&1";
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), (char*)nullptr);
-    _exit(127);
-  }
+  const pid_t pid = testing::Spawn(
+      Small(out) + " validation.interval_steps=0 --budget-steps 1000000", dir / "log");
+  ASSERT_GT(pid, 0);
   // Interrupt once collection is under way (the first metrics line).
-  const fs::path metrics = out / "metrics.jsonl";
-  for (int i = 0; i < 3000; ++i) {
-    std::error_code ec;
-    if (fs::exists(metrics, ec) && fs::file_size(metrics, ec) > 0) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  ASSERT_TRUE(testing::WaitForFile(out / "metrics.jsonl", 60)) << ReadFile(dir / "log");
   kill(pid, SIGINT);
   int status = 0;
   waitpid(pid, &status, 0);
@@ -163,34 +150,15 @@ TEST(TrainCli, SigintCheckpointsAndResumeContinues) {
       << r.output;
 }
 
-// Starts `cmd` in the background (its output to `log`); returns its pid.
-pid_t Spawn(const std::string& cmd, const fs::path& log) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " > " + log.string() + " 2>&1").c_str(),
-          (char*)nullptr);
-    _exit(127);
-  }
-  return pid;
-}
-
-void WaitForFile(const fs::path& path) {
-  for (int i = 0; i < 3000; ++i) {
-    std::error_code ec;
-    if (fs::exists(path, ec) && fs::file_size(path, ec) > 0) return;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-}
-
 // A run folder belongs to one process: a second train or eval on it refuses at once, naming the
 // holder; once the holder is killed (-9), the folder is taken over without a manual step.
 TEST(TrainCli, AFolderInUseRefusesASecondTrainOrEval) {
   const fs::path dir = testing::TempDir("train_cli_lock");
   const fs::path out = dir / "run";
-  const pid_t pid =
-      Spawn(Small(out) + " validation.interval_steps=0 --budget-steps 1000000", dir / "log");
+  const pid_t pid = testing::Spawn(
+      Small(out) + " validation.interval_steps=0 --budget-steps 1000000", dir / "log");
   ASSERT_GT(pid, 0);
-  WaitForFile(out / "metrics.jsonl");
+  ASSERT_TRUE(testing::WaitForFile(out / "metrics.jsonl", 60)) << ReadFile(dir / "log");
   const std::string holder = "in use by process " + std::to_string(pid) + " on host";
   const auto second = RunCommand(Small(out) + " --quiet --budget-steps 400");
   EXPECT_EQ(second.status, 2) << second.output;
@@ -214,9 +182,10 @@ TEST(TrainCli, AFolderInUseRefusesASecondTrainOrEval) {
 
   // The same for an evaluation holding its folder.
   const fs::path eval_out = dir / "eval";
-  const pid_t epid =
-      Spawn(eval_cmd + eval_out.string() + " eval.episodes=400 eval.num_envs=2", dir / "eval.log");
-  WaitForFile(eval_out / "episodes.partial.jsonl");
+  const pid_t epid = testing::Spawn(
+      eval_cmd + eval_out.string() + " eval.episodes=400 eval.num_envs=2", dir / "eval.log");
+  ASSERT_TRUE(testing::WaitForFile(eval_out / "episodes.partial.jsonl", 60))
+      << ReadFile(dir / "eval.log");
   const auto eval2 =
       RunCommand(eval_cmd + eval_out.string() + " eval.episodes=400 eval.num_envs=2");
   EXPECT_EQ(eval2.status, 2) << eval2.output;

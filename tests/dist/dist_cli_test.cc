@@ -21,6 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::RunCommand;
+using testing::Spawn;
+using testing::WaitFor;
+using testing::WaitForFile;
 const std::string kBin = SOCNAV_BINARY;
 const std::string kQuick = std::string(SOCNAV_SOURCE_DIR) + "/configs/train/quick.yaml";
 
@@ -30,41 +33,6 @@ std::string Tiny(const fs::path& out) {
          " train.threads=2 checkpoint.interval_steps=400 validation.interval_steps=0"
          " dist.timeout_s=10 --out " +
          out.string();
-}
-
-// `command` in the background with `vars` added to its environment, output into `log`.
-pid_t Spawn(const std::string& command, const std::map<std::string, std::string>& vars,
-            const fs::path& log) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    for (const auto& [k, v] : vars) setenv(k.c_str(), v.c_str(), 1);
-    const std::string cmd = "exec " + command + " > " + log.string() + " 2>&1";
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), (char*)nullptr);
-    _exit(127);
-  }
-  return pid;
-}
-
-// The exit status (128 + signal when killed), or -1 when it did not end within `seconds`.
-int WaitFor(pid_t pid, double seconds) {
-  const auto t0 = std::chrono::steady_clock::now();
-  for (;;) {
-    int st = 0;
-    if (waitpid(pid, &st, WNOHANG) == pid)
-      return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > seconds)
-      return -1;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-}
-
-bool WaitForFile(const fs::path& p, double seconds) {
-  for (int i = 0; i < int(seconds * 50); ++i) {
-    std::error_code ec;
-    if (fs::exists(p, ec) && fs::file_size(p, ec) > 0) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return false;
 }
 
 int64_t LatestSteps(const fs::path& run) {
@@ -102,7 +70,7 @@ TEST(DistCli, NprocsSigtermCheckpointsAndResumeContinues) {
   const fs::path dir = testing::TempDir("dist_nprocs");
   const fs::path out = dir / "run";
   const pid_t pid = Spawn(
-      Tiny(out) + " dist.save_all_ranks=true --nprocs 2 --budget-steps 100000000", {}, dir / "log");
+      Tiny(out) + " dist.save_all_ranks=true --nprocs 2 --budget-steps 100000000", dir / "log");
   ASSERT_TRUE(WaitForFile(out / "metrics.jsonl", 90)) << ReadFile(dir / "log");
   // Signal once the ranks have made updates (a metrics line says so), not after a fixed sleep.
   ASSERT_TRUE(WaitForUpdates(out / "metrics.jsonl", 90)) << ReadFile(dir / "log");
@@ -152,7 +120,7 @@ TEST(DistCli, EnvLaunchedRanksAKilledRankStopsTheOtherThenResume) {
   for (int r = 0; r < 2; ++r) {
     vars["RANK"] = vars["LOCAL_RANK"] = std::to_string(r);
     pids[r] =
-        Spawn(Tiny(out) + " --budget-steps 100000000", vars, dir / ("log" + std::to_string(r)));
+        Spawn(Tiny(out) + " --budget-steps 100000000", dir / ("log" + std::to_string(r)), vars);
   }
   ASSERT_TRUE(WaitForFile(out / "checkpoints" / "latest", 90)) << ReadFile(dir / "log0");
   kill(pids[1], SIGKILL);
@@ -185,8 +153,8 @@ TEST(DistCli, AKilledRankZeroStopsTheOtherWithAMessage) {
   pid_t pids[2];
   for (int r = 0; r < 2; ++r) {
     vars["RANK"] = std::to_string(r);
-    pids[r] = Spawn(Tiny(dir / "run") + " --budget-steps 100000000", vars,
-                    dir / ("log" + std::to_string(r)));
+    pids[r] = Spawn(Tiny(dir / "run") + " --budget-steps 100000000",
+                    dir / ("log" + std::to_string(r)), vars);
   }
   ASSERT_TRUE(WaitForFile(dir / "run" / "metrics.jsonl", 90)) << ReadFile(dir / "log0");
   kill(pids[0], SIGKILL);
@@ -210,7 +178,7 @@ TEST(DistCli, SlurmVariablesLaunch) {
   for (int r = 0; r < 2; ++r) {
     vars["SLURM_PROCID"] = vars["SLURM_LOCALID"] = std::to_string(r);
     pids[r] =
-        Spawn(Tiny(dir / "run") + " --budget-steps 400", vars, dir / ("log" + std::to_string(r)));
+        Spawn(Tiny(dir / "run") + " --budget-steps 400", dir / ("log" + std::to_string(r)), vars);
   }
   for (int r = 0; r < 2; ++r) EXPECT_EQ(WaitFor(pids[r], 90), 0) << ReadFile(dir / "log0");
   const std::string log = ReadFile(dir / "log0");
