@@ -23,6 +23,7 @@ T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8:
        10: 2.228, 15: 2.131, 20: 2.086, 30: 2.042}
 
 LABELS = {
+    "close-ppp": "general_close+PPP (ours)", "observed-ppp": "general_observed+PPP (ours)",
     "general": "general (ours)", "general-ppp": "general+PPP (ours)",
     "tuned-ppp": "rrl_memory_tuned+PPP (ours)", "memory-ppp": "rrl_memory+PPP (ours)",
     "dwa": "DWA", "dwa-ppp": "DWA+PPP", "straight": "straight (ours)",
@@ -31,9 +32,13 @@ LABELS = {
     "curve7-ppp": "general on 7 layouts+PPP (ours)", "curve51-ppp": "general on 51 layouts+PPP (ours)",
     "curve2007-ppp": "general on 2,007 layouts+PPP (ours)",
 }
-ORDER = ["general-ppp", "general", "ttc-ppp", "curve7-ppp", "curve51-ppp", "curve2007-ppp", "tuned-ppp", "memory-ppp", "dwa-ppp", "dwa", "straight-ppp",
+ORDER = ["close-ppp", "observed-ppp", "general-ppp", "general", "ttc-ppp", "curve7-ppp", "curve51-ppp", "curve2007-ppp", "tuned-ppp", "memory-ppp", "dwa-ppp", "dwa", "straight-ppp",
          "straight"]
 PAPER = {"dwa": "dwa", "dwa-ppp": "dwa-ppp"}  # rows of table1.json with the paper's values
+# Our seeded presets against the deterministic heuristics: the difference per training seed
+# (the same episodes), mean ± the 95 % t-interval over seeds.
+BASELINES = ("straight-ppp", "dwa-ppp")
+DIFF_COLS = (("table1", "sr"), ("table1", "uncoop_sr"), ("unseen", "sr"))
 
 
 def t95(df):
@@ -77,6 +82,28 @@ def load(results):
     return rows
 
 
+def differences(rows, order):
+    out = {}
+    for family in order:
+        seeds = rows[family]
+        runs = {s: v for s, v in seeds.items() if s is not None}
+        if len(runs) < 2:
+            continue
+        for base in BASELINES:
+            b = rows.get(base, {}).get(None)
+            if not b:
+                continue
+            d = {}
+            for split, k in DIFF_COLS:
+                vals = [v[split][k] - b[split][k] for v in runs.values()
+                        if split in v and split in b and v[split].get(k) is not None]
+                if len(vals) == len(runs):
+                    d[f"{split}_{k}"] = mean_ci(vals)
+            if d:
+                out[(family, base)] = d
+    return out
+
+
 def fmt(v):
     if v is None:
         return "–"
@@ -104,9 +131,11 @@ def main(results):
                 entry[split] = {k: mean_ci([r[k] for r in runs]) for k in runs[0] if runs[0][k] is not None}
         scenes = [v["unseen_scenes"] for v in seeds.values() if "unseen_scenes" in v]
         if scenes:
-            halls = [statistics.mean(v for k, v in s.items() if k.startswith("gen:halls")) for s in scenes]
+            halls = [statistics.mean(v for k, v in s.items() if k.startswith("gen:halls"))
+                     for s in scenes if any(k.startswith("gen:halls") for k in s)]
             willow = [v for s in scenes for k, v in s.items() if "willow" in k]
-            entry["unseen_halls_sr"] = mean_ci(halls)
+            if halls:
+                entry["unseen_halls_sr"] = mean_ci(halls)
             if willow:
                 entry["unseen_willow_sr"] = mean_ci(willow)
         if family in paper:
@@ -126,7 +155,7 @@ def main(results):
         "",
         "| planner | seeds | CoOp SR | UnCoOp SR | SR | TS | PSV | CO | TO | unseen SR | unseen CoOp | "
         "unseen UnCoOp | halls SR | Willow SR | paper SR | paper PSV |",
-        "|" + "---|" * 17,
+        "|" + "---|" * 16,
     ]
     for family, e in table.items():
         t = e.get("table1", {})
@@ -146,6 +175,16 @@ def main(results):
         lines.append("| " + " | ".join(
             ["paper: " + r["label"], "–"] + [str(pp.get(c, "–")) for c in cols] + ["–"] * 5
             + [str(pp.get("sr", "–")), str(pp.get("psv", "–"))]) + " |")
+    diffs = differences(rows, list(table))
+    if diffs:
+        lines += ["", "Differences from the heuristics, per training seed on the same episodes "
+                  "(mean ± 95 % t-interval over seeds; an interval that leaves out 0 resolves it):",
+                  "", "| planner | against | Table I SR | Table I UnCoOp SR | unseen SR |",
+                  "|---|---|---|---|---|"]
+        for (family, base), d in diffs.items():
+            table[family].setdefault("minus", {})[base] = d
+            lines.append(f"| {table[family]['label']} | {LABELS.get(base, base)} | " +
+                         " | ".join(fmt(d.get(f"{sp}_{k}")) for sp, k in DIFF_COLS) + " |")
     lines += ["", "Per training seed:", "",
               "| planner | seed | SR | UnCoOp SR | PSV | unseen SR | halls SR | Willow SR |",
               "|---|---|---|---|---|---|---|---|"]

@@ -33,6 +33,9 @@ PAPER = {
     "dwa-astar": ("DWA+A* (ours)", None),
     "memory": ("rrl_memory (ours)", None),
     "memory-ppp": ("rrl_memory+PPP (ours)", None),
+    # Issue 28's preset (configs/train/general_close.yaml), evaluated by experiments/general/eval.sh;
+    # its summaries are copied here (the same command, so the same figures).
+    "close-ppp": ("general_close+PPP (ours)", None),
 }
 METRICS = ("coop_sr", "uncoop_sr", "sr", "ts", "psv", "co", "to")
 HEADS = ("CoOp SR", "UnCoOp SR", "SR", "TS", "PSV", "CO", "TO")
@@ -59,7 +62,7 @@ COMPARISONS = (
 )
 RUN_OF = {"rrl-ppp": "rrl-ppp", "rrl-astar": "rrl-astar", "rrl": "rrl", "rl-baseline":
           "rl-baseline", "rrl-prime-ppp": "rrl", "rl-baseline-ppp": "rl-baseline",
-          "rrl-prime-astar": "rrl", "memory": "memory", "memory-ppp": "memory"}
+          "rrl-prime-astar": "rrl", "memory": "memory", "memory-ppp": "memory", "close-ppp": "close"}
 
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
