@@ -11,8 +11,11 @@ source "$(dirname "$0")/../eval_args.sh" "$@"
 res=experiments/results/crowds
 mkdir -p "$res/eval"
 
-# row, ORCA summary: Table I's rows of committed policies, the classical ones, general+PPP.
+# row, ORCA summary: Table I's rows of committed policies, the classical ones, the general
+# presets with PPP.
 rows=()
+# Our best preset first (configs/train/general_close.yaml), then the heuristics.
+for s in 0 1 2; do rows+=("close-s$s-ppp:experiments/results/general/eval/table1/close-s$s-ppp"); done
 for r in dwa dwa-ppp straight straight-ppp; do rows+=("$r:experiments/results/table1/eval/$r"); done
 for fam in rrl rrl-ppp rrl-astar rl-baseline memory-ppp; do
   for s in 0 1 2; do rows+=("$fam-s$s:experiments/results/table1/eval/$fam-s$s"); done

@@ -19,7 +19,9 @@ ORCA = {"general": "experiments/results/general/eval/table1/{row}",
         "default": "experiments/results/table1/eval/{row}"}
 LABELS = {"dwa": "DWA", "dwa-ppp": "DWA+PPP", "straight": "straight", "straight-ppp": "straight+PPP",
           "rrl": "RRL", "rrl-ppp": "RRL+PPP", "rrl-astar": "RRL+A*", "rl-baseline": "RL baseline",
-          "memory-ppp": "rrl_memory+PPP (ours)", "general-ppp": "general+PPP (ours)"}
+          "memory-ppp": "rrl_memory+PPP (ours)", "general-ppp": "general+PPP (ours)",
+          "close-ppp": "general_close+PPP (ours)"}
+GENERAL = ("general-ppp", "close-ppp")  # their ORCA figures are the general experiment's
 ORDER = list(LABELS)
 
 
@@ -45,7 +47,7 @@ def main(results):
         m = re.fullmatch(r"(.+?)-s(\d+)(-ppp)?", row)
         family = (m.group(1) + (m.group(3) or "")) if m else row
         seed = int(m.group(2)) if m else None
-        orca_dir = os.path.join(root, (ORCA["general"] if family == "general-ppp" else ORCA["default"]).format(row=row))
+        orca_dir = os.path.join(root, (ORCA["general"] if family in GENERAL else ORCA["default"]).format(row=row))
         groups.setdefault(family, {})[seed] = {"sfm": figures(os.path.join(results, "eval", row)),
                                                "orca": figures(orca_dir)}
     table = {}

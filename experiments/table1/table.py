@@ -37,6 +37,9 @@ PAPER = {
     # its summaries are copied here (the same command, so the same figures).
     "close-ppp": ("general_close+PPP (ours)", None),
 }
+# Rows that run.sh does not make (copied in from another experiment): left out when absent,
+# not listed as missing.
+OPTIONAL = {"close-ppp"}
 METRICS = ("coop_sr", "uncoop_sr", "sr", "ts", "psv", "co", "to")
 HEADS = ("CoOp SR", "UnCoOp SR", "SR", "TS", "PSV", "CO", "TO")
 # Two-sided 97.5 % quantiles of Student's t by degrees of freedom. Between two listed degrees
@@ -238,7 +241,8 @@ def main():
     for row, (label, paper) in PAPER.items():
         found = collect(a.eval_dir, a.seeds, row)
         if not found:
-            missing.append(row)
+            if row not in OPTIONAL:
+                missing.append(row)
             continue
         rows[row] = {"label": label, "paper": dict(zip(METRICS, paper)) if paper else None,
                      "runs": [dict(seed=s, **f) for s, f in found]}
