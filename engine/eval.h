@@ -87,7 +87,9 @@ ResolvedEval ResolveEvalConfig(const EvalRunConfig& config);
 
 // The world keys that ResolveEvalConfig sets from `eval` are not the user's in an eval config:
 // a config tree that sets one (env.scenes, env.split, env.seed, env.threads, crowd.peds_min,
-// crowd.peds_max) is refused, naming the eval key to use instead.
+// crowd.peds_max) is refused, naming the eval key to use instead. A check of the user's tree,
+// not a Refused key of the config struct: an eval folder's config.yaml records the resolved
+// values, and it is read back when a run resumes.
 void RefuseKeysEvalSets(const YAML::Node& root);
 
 // Sets sensor.* in a config tree to the settings that its eval.local planner was trained with

@@ -31,7 +31,7 @@ void MapBelief::Reset(const OccupancyGrid& grid, double inflation_radius_m, doub
 
 void MapBelief::SetBlurredPrior(const OccupancyGrid& grid, double block_m, double cost) {
   const int b = std::max(1, int(std::lround(block_m / grid.resolution())));
-  prior_.assign(size_t(grid.size()), unknown_cost_);
+  prior_.resize(size_t(grid.size()));  // every cell is written below
   for (int by = 0; by < height_; by += b)
     for (int bx = 0; bx < width_; bx += b) {
       const int x1 = std::min(bx + b, width_), y1 = std::min(by + b, height_);
@@ -73,13 +73,12 @@ void MapBelief::FillCost(CostGrid* out) const {
   out->height = height_;
   out->cost.resize(bits_.size());
   float* cost = out->cost.data();
-  if (prior_.empty()) {
-    for (size_t i = 0; i < bits_.size(); ++i)
-      cost[i] = (bits_[i] & kBeliefBlocked) ? CostGrid::kBlocked : seen_[i] ? 1.0f : unknown_cost_;
-    return;
-  }
+  const float* prior = prior_.empty() ? nullptr : prior_.data();
   for (size_t i = 0; i < bits_.size(); ++i)
-    cost[i] = (bits_[i] & kBeliefBlocked) ? CostGrid::kBlocked : seen_[i] ? 1.0f : prior_[i];
+    cost[i] = (bits_[i] & kBeliefBlocked) ? CostGrid::kBlocked
+              : seen_[i]                  ? 1.0f
+              : prior                     ? prior[i]
+                                          : unknown_cost_;
 }
 
 int64_t MapBelief::KnownCells() const {
