@@ -1,6 +1,6 @@
 # learner: SAC, its encoders and replay. The only module that includes torch: networks.cc,
-# tensor_util.cc and sac.cc (SAC), dist.cc (c10d); every header but networks.h and tensor_util.h
-# (internal) is torch-free.
+# tensor_util.cc, optim_step.cc and sac.cc (SAC), dist.cc (c10d); every header but networks.h,
+# tensor_util.h and optim_step.h (internal) is torch-free.
 find_package(Torch REQUIRED)
 find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 of the parameters (checkpoint info)
 # Gloo (libgloo-dev), which Debian's libtorch_cpu links: c10d's ProcessGroupGloo needs its headers.
@@ -12,6 +12,7 @@ add_library(socnav_learner
   networks.cc
   checkpoint_format.cc
   shard_pool.cc
+  optim_step.cc
   tensor_util.cc
   sac.cc
   checkpoint_info.cc

@@ -48,10 +48,12 @@ void SyntheticObs(const ObsSpec& spec, Rng& rng, uint8_t* local, uint8_t* ped, f
 LearnerBenchResult RunLearnerBench(const SacConfig& config, const ObsSpec& spec, double seconds,
                                    int min_updates, int warmup, int fill, int act_batch) {
   ApplyTorchThreads(config.torch_threads);
-  // Filled as one env stepping `fill` times: an episode ends every 100 steps.
+  SacLearner learner(config, spec);
+  // Filled as one env stepping `fill` times: an episode ends every 100 steps. It keeps what
+  // training's replay keeps for this learner (the `rays` encoder's features).
   ReplayConfig rc;
   rc.capacity = fill;
-  ReplayBuffer replay(rc, spec, 1);
+  ReplayBuffer replay(rc, spec, 1, learner.replay_rays());
   const size_t m = size_t(spec.map_bytes()), v = size_t(spec.vector_size);
   std::vector<uint8_t> local(m), ped(m), f_local(m), f_ped(m);
   std::vector<float> vec(v), f_vec(v);
@@ -68,7 +70,6 @@ LearnerBenchResult RunLearnerBench(const SacConfig& config, const ObsSpec& spec,
                {f_local.data(), f_ped.data(), f_vec.data()}, nullptr);
   }
 
-  SacLearner learner(config, spec);
   ReplayBatch batch;
   for (int i = 0; i < warmup; ++i) {
     replay.Sample(config.batch_size, &batch, learner.uses_maps(), learner.pool());
@@ -95,13 +96,18 @@ LearnerBenchResult RunLearnerBench(const SacConfig& config, const ObsSpec& spec,
   r.gflops = r.flops_per_update * r.updates_per_s / 1e9;
   r.gemm_gflops = learner.GemmGflops(std::min(3.0, std::max(0.2, seconds / 4)));
 
-  // Batched inference as the collector runs it.
+  // Batched inference as the collector runs it, on observations as the env hands them out.
   r.act_batch = std::min(act_batch, config.batch_size);
-  std::vector<float> actions(size_t(2 * r.act_batch));
-  learner.Act(batch.obs(), r.act_batch, false, actions.data());
+  const size_t na = size_t(r.act_batch);
+  std::vector<uint8_t> act_local(na * m), act_ped(na * m);
+  std::vector<float> act_vec(na * v), actions(2 * na);
+  for (size_t i = 0; i < na; ++i)
+    SyntheticObs(spec, rng, &act_local[i * m], &act_ped[i * m], &act_vec[i * v]);
+  const ObsView act_obs{act_local.data(), act_ped.data(), act_vec.data()};
+  learner.Act(act_obs, r.act_batch, false, actions.data());
   const int reps = 20;
   const auto a0 = Clock::now();
-  for (int i = 0; i < reps; ++i) learner.Act(batch.obs(), r.act_batch, false, actions.data());
+  for (int i = 0; i < reps; ++i) learner.Act(act_obs, r.act_batch, false, actions.data());
   r.act_ms = Ms(a0, Clock::now()) / reps;
   return r;
 }

@@ -137,7 +137,7 @@ Preparer::Preparer(const SacConfig& c, const ObsSpec& spec, torch::Device device
   if (c.encoder == "rays") rays_ = std::make_unique<RayFeatures>(c.rays, spec.map_cells);
 }
 
-EncoderInput Preparer::operator()(const ObsView& all, int n, int first) const {
+EncoderInput Preparer::operator()(const ObsView& all, int n, int first, const float* rays) const {
   const int64_t b = n, cells = spec_.map_cells, map = cells * cells;
   const ObsView obs{all.local_maps ? all.local_maps + first * map : nullptr,
                     all.ped_maps ? all.ped_maps + first * map : nullptr,
@@ -148,9 +148,15 @@ EncoderInput Preparer::operator()(const ObsView& all, int n, int first) const {
   in.vec = put(
       torch::from_blob(const_cast<float*>(obs.vector_obs), {b, spec_.vector_size}, torch::kFloat));
   if (encoder_ == "rays") {
-    Tensor r = torch::empty({b, rays_->size()}, torch::kFloat);
-    rays_->Compute(obs.local_maps, obs.ped_maps, n, r.data_ptr<float>());
-    in.rays = device_.is_cpu() ? r : r.to(device_);
+    const int64_t f = rays_->size();
+    if (rays) {
+      in.rays = put(torch::from_blob(const_cast<float*>(rays + first * f), {b, f}, torch::kFloat));
+    } else {
+      if (!obs.local_maps) throw Error("learner: the rays encoder got neither maps nor features");
+      Tensor r = torch::empty({b, f}, torch::kFloat);
+      rays_->Compute(obs.local_maps, obs.ped_maps, n, r.data_ptr<float>());
+      in.rays = device_.is_cpu() ? r : r.to(device_);
+    }
   } else if (encoder_ == "cnn" || encoder_ == "paper") {
     in.local = put(torch::from_blob(const_cast<uint8_t*>(obs.local_maps), {b, 1, cells, cells},
                                     torch::kUInt8));

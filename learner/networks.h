@@ -39,8 +39,10 @@ std::shared_ptr<EncoderBase> MakeEncoder(const SacConfig& c, const ObsSpec& spec
 class Preparer {
  public:
   Preparer(const SacConfig& c, const ObsSpec& spec, torch::Device device);
-  // Rows [first, first + n) of `obs`.
-  EncoderInput operator()(const ObsView& obs, int n, int first = 0) const;
+  // Rows [first, first + n) of `obs`. The `rays` encoder takes its features from `rays`
+  // ([rows, features], the replay's) when given, else it computes them from the maps.
+  EncoderInput operator()(const ObsView& obs, int n, int first = 0,
+                          const float* rays = nullptr) const;
 
  private:
   ObsSpec spec_;

@@ -147,9 +147,10 @@ void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, uint8_
   }
 }
 
-void ReplayBatch::Resize(int batch, const ObsSpec& spec) {
+void ReplayBatch::Resize(int batch, const ObsSpec& spec, bool maps, int features) {
   size = batch;
-  const size_t m = size_t(batch) * size_t(spec.map_bytes());
+  has_maps = maps;
+  const size_t m = maps ? size_t(batch) * size_t(spec.map_bytes()) : 0;
   const size_t v = size_t(batch) * size_t(spec.vector_size);
   local_maps.resize(m);
   ped_maps.resize(m);
@@ -157,6 +158,8 @@ void ReplayBatch::Resize(int batch, const ObsSpec& spec) {
   next_ped_maps.resize(m);
   vector_obs.resize(v);
   next_vector_obs.resize(v);
+  rays.resize(size_t(batch) * size_t(features));
+  next_rays.resize(size_t(batch) * size_t(features));
   actions.resize(size_t(batch) * 2);
   rewards.resize(size_t(batch));
   terminated.resize(size_t(batch));
@@ -177,13 +180,17 @@ struct ReplayBuffer::Store {
   std::unique_ptr<int32_t[]> pos;  // position in members_[kind], -1 when not a transition
   std::unique_ptr<uint8_t[]> f_local, f_ped;
   std::unique_ptr<float[]> f_vec;
+  std::unique_ptr<float[]> rays, f_rays;  // [rows or finals, features] when kept
   std::unique_ptr<int64_t[]> f_owner;
   std::unique_ptr<uint64_t[]> f_owner_serial;
 };
 
-int64_t ReplayBuffer::RequiredBytes(const ReplayConfig& config, const ObsSpec& spec, int num_envs) {
-  return RowsOf(config, num_envs) * (ObsBytes(spec) + kRowExtraBytes) +
-         FinalsOf(config, num_envs) * (ObsBytes(spec) + kFinalExtraBytes);
+int64_t ReplayBuffer::RequiredBytes(const ReplayConfig& config, const ObsSpec& spec, int num_envs,
+                                    const RaysConfig* rays) {
+  const int64_t features =
+      rays && spec.map_cells > 0 ? int64_t(RayFeatures(*rays, spec.map_cells).size()) * 4 : 0;
+  return RowsOf(config, num_envs) * (ObsBytes(spec) + features + kRowExtraBytes) +
+         FinalsOf(config, num_envs) * (ObsBytes(spec) + features + kFinalExtraBytes);
 }
 
 int64_t ReplayBuffer::AvailableBytes() {
@@ -196,23 +203,29 @@ int64_t ReplayBuffer::AvailableBytes() {
   return -1;
 }
 
-ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int num_envs)
+ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int num_envs,
+                           const RaysConfig* rays)
     : config_(config), spec_(spec), num_envs_(num_envs) {
   if (num_envs < 1) throw ConfigError("replay: needs at least one env");
   if (config.capacity < num_envs)
     throw ConfigError("replay.capacity=" + std::to_string(config.capacity) +
                       " is below the number of envs (" + std::to_string(num_envs) + ")");
   if (spec.map_cells < 0 || spec.vector_size < 1) throw ConfigError("replay: bad observation spec");
+  if (rays && spec.map_cells == 0) throw ConfigError("replay: ray features need ego maps");
+  if (rays) {
+    rays_config_ = *rays;
+    rays_ = std::make_unique<RayFeatures>(*rays, spec.map_cells);
+  }
   rows_ = RowsOf(config, num_envs);
   if (rows_ >= std::numeric_limits<int32_t>::max())
     throw ConfigError("replay.capacity: at most 2,000,000,000 transitions");
   finals_ = FinalsOf(config, num_envs);
   local_bytes_ = LocalBytes(spec);
   ped_bytes_ = PedBytes(spec);
-  const int64_t need = RequiredBytes(config, spec, num_envs);
+  const int64_t need = RequiredBytes(config, spec, num_envs, rays);
   const int64_t avail = AvailableBytes();
   if (avail >= 0 && need > avail) {
-    const int64_t per = ObsBytes(spec) + kRowExtraBytes;
+    const int64_t per = ObsBytes(spec) + 4 * ray_features() + kRowExtraBytes;
     throw ConfigError("replay.capacity=" + std::to_string(config.capacity) + " needs " + GiB(need) +
                       " (" + std::to_string(per) + " bytes per transition) but only " + GiB(avail) +
                       " is available (MemAvailable); lower replay.capacity to at most " +
@@ -234,6 +247,10 @@ ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int 
   s_->f_vec = Store::Make<float>(finals_ * spec.vector_size);
   s_->f_owner = Store::Make<int64_t>(finals_);
   s_->f_owner_serial = Store::Make<uint64_t>(finals_);
+  const int64_t fs = ray_features();
+  s_->rays = Store::Make<float>(rows_ * fs);
+  s_->f_rays = Store::Make<float>(finals_ * fs);
+  std::memset(s_->f_rays.get(), 0, sizeof(float) * size_t(finals_ * fs));
   // The final observations fill one per ended episode, which takes hours at the default
   // capacity: left lazy, their pages made resident memory creep up long after the main ring was
   // full (about 4 KB per episode). Touched now, the run's memory is flat once the ring is full.
@@ -248,11 +265,14 @@ ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int 
 ReplayBuffer::~ReplayBuffer() = default;
 
 std::string ReplayBuffer::Describe() const {
-  const int64_t bytes = RequiredBytes(config_, spec_, num_envs_);
+  const RaysConfig* rays = rays_ ? &rays_config_ : nullptr;
+  const int64_t bytes = RequiredBytes(config_, spec_, num_envs_, rays);
   std::ostringstream s;
-  s << "replay: " << config_.capacity << " transitions x " << (ObsBytes(spec_) + kRowExtraBytes)
-    << " bytes (maps packed 2+1 bits per cell) + " << finals_
-    << " final observations = " << GiB(bytes) << ", sampling " << config_.sampling;
+  s << "replay: " << config_.capacity << " transitions x "
+    << (ObsBytes(spec_) + 4 * ray_features() + kRowExtraBytes)
+    << " bytes (maps packed 2+1 bits per cell"
+    << (rays_ ? ", " + std::to_string(ray_features()) + " ray features" : std::string()) << ") + "
+    << finals_ << " final observations = " << GiB(bytes) << ", sampling " << config_.sampling;
   return s.str();
 }
 
@@ -292,6 +312,7 @@ int64_t ReplayBuffer::NewRow(const ObsView& obs, int env) {
   }
   std::memcpy(&s_->vec[row * spec_.vector_size], obs.vector_obs + env * spec_.vector_size,
               sizeof(float) * size_t(spec_.vector_size));
+  if (rays_) ComputeRays(obs, env, &s_->rays[row * ray_features()]);
   // What Add fills in later starts defined, so a checkpoint never stores stale bytes for the
   // rows still waiting for their step.
   s_->action[2 * row] = s_->action[2 * row + 1] = 0.0f;
@@ -340,6 +361,7 @@ void ReplayBuffer::Add(const float* actions, const float* rewards, const uint8_t
       }
       std::memcpy(&s_->f_vec[f * spec_.vector_size], final_obs.vector_obs + e * spec_.vector_size,
                   sizeof(float) * size_t(spec_.vector_size));
+      if (rays_) ComputeRays(final_obs, e, &s_->f_rays[f * ray_features()]);
       s_->f_owner[f] = row;
       s_->f_owner_serial[f] = s_->serial[row];
       s_->next[row] = -(f + 1);
@@ -357,7 +379,8 @@ void ReplayBuffer::Add(const float* actions, const float* rewards, const uint8_t
 void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps, ShardPool* pool) {
   const int64_t total = size();
   if (total <= 0) throw Error("replay: Sample from an empty buffer");
-  out->Resize(batch, spec_);
+  // A buffer with ray features hands them out instead of the maps.
+  out->Resize(batch, spec_, maps && !rays_, maps ? ray_features() : 0);
   Rng rng(config_.seed, kSampleStream, uint64_t(sample_calls_++));
   // Class weights: counts (uniform) or counts x priority (the paper's reward-type priorities).
   double w[kNumTransitionKinds];
@@ -387,11 +410,33 @@ void ReplayBuffer::Sample(int batch, ReplayBatch* out, bool maps, ShardPool* poo
     drawn_kinds_[size_t(b)] = uint8_t(k);
   }
   if (!pool) {
-    CopyRows(0, batch, maps, out);
+    CopyRows(0, batch, out->has_maps, out);
     return;
   }
   const int n = pool->shards();
-  pool->Run([&](int s) { CopyRows(batch * s / n, batch * (s + 1) / n, maps, out); });
+  pool->Run([&](int s) { CopyRows(batch * s / n, batch * (s + 1) / n, out->has_maps, out); });
+}
+
+void ReplayBuffer::ComputeRays(const ObsView& obs, int env, float* out) const {
+  const int64_t cells = spec_.map_bytes();
+  rays_->Compute(obs.local_maps + env * cells, obs.ped_maps + env * cells, 1, out);
+}
+
+// The features are not in the file: they follow from the maps, here as Add computed them.
+void ReplayBuffer::RecomputeRays() {
+  if (!rays_) return;
+  const int64_t cells = spec_.map_bytes(), fs = ray_features();
+  std::vector<uint8_t> local(static_cast<size_t>(cells)), ped(static_cast<size_t>(cells));
+  const ObsView one{local.data(), ped.data(), nullptr};
+  auto redo = [&](const uint8_t* packed_local, const uint8_t* packed_ped, float* out) {
+    UnpackLocalMap(packed_local, cells, local.data());
+    UnpackPedMap(packed_ped, cells, ped.data());
+    ComputeRays(one, 0, out);
+  };
+  for (int64_t r = 0; r < std::min(row_writes_, rows_); ++r)
+    redo(&s_->local[r * local_bytes_], &s_->ped[r * ped_bytes_], &s_->rays[r * fs]);
+  for (int64_t f = 0; f < std::min(final_writes_, finals_); ++f)
+    redo(&s_->f_local[f * local_bytes_], &s_->f_ped[f * ped_bytes_], &s_->f_rays[f * fs]);
 }
 
 void ReplayBuffer::CopyRows(int lo, int hi, bool maps, ReplayBatch* out) const {
@@ -412,6 +457,12 @@ void ReplayBuffer::CopyRows(int lo, int hi, bool maps, ReplayBatch* out) const {
     std::memcpy(&out->vector_obs[size_t(b * vs)], &s_->vec[row * vs], sizeof(float) * size_t(vs));
     const float* nv = f >= 0 ? &s_->f_vec[f * vs] : &s_->vec[next * vs];
     std::memcpy(&out->next_vector_obs[size_t(b * vs)], nv, sizeof(float) * size_t(vs));
+    if (!out->rays.empty()) {
+      const int64_t fs = ray_features();
+      std::memcpy(&out->rays[size_t(b * fs)], &s_->rays[row * fs], sizeof(float) * size_t(fs));
+      const float* nr = f >= 0 ? &s_->f_rays[f * fs] : &s_->rays[next * fs];
+      std::memcpy(&out->next_rays[size_t(b * fs)], nr, sizeof(float) * size_t(fs));
+    }
     out->actions[size_t(2 * b)] = s_->action[2 * row];
     out->actions[size_t(2 * b + 1)] = s_->action[2 * row + 1];
     out->rewards[size_t(b)] = s_->reward[row];
@@ -561,6 +612,7 @@ void ReplayBuffer::Load(const std::filesystem::path& path) {
   added_ = h[8];
   sample_calls_ = h[9];
   serial_ = uint64_t(h[10]);
+  RecomputeRays();
 }
 
 }  // namespace socnav

@@ -34,6 +34,7 @@
 
 #include "envs/batch_env.h"
 #include "learner/config.h"
+#include "learner/rays.h"
 #include "learner/shard_pool.h"
 
 namespace socnav {
@@ -50,31 +51,45 @@ void ClassifyTransitions(const BatchEnv& env, const ReplayConfig& config, uint8_
 // A sampled batch: decoded uint8 codes (never floats), ready for SacLearner::Update.
 struct ReplayBatch {
   int size = 0;
+  bool has_maps = false;  // the maps were unpacked (obs() shows no maps otherwise)
   std::vector<uint8_t> local_maps, ped_maps, next_local_maps, next_ped_maps;  // [B, cells^2]
   std::vector<float> vector_obs, next_vector_obs;                             // [B, vector_size]
-  std::vector<float> actions;                                                 // [B, 2]
-  std::vector<float> rewards;                                                 // [B]
+  // [B, features]: the `rays` encoder's features, from a buffer that keeps them (else empty).
+  std::vector<float> rays, next_rays;
+  std::vector<float> actions;       // [B, 2]
+  std::vector<float> rewards;       // [B]
   std::vector<uint8_t> terminated;  // [B] 1: success or collision, the target does not bootstrap
   std::vector<uint8_t> kinds;       // [B] TransitionKind
   std::vector<uint8_t> demos;       // [B] 1: a teacher chose the action (Add's `demos`)
-  ObsView obs() const { return {local_maps.data(), ped_maps.data(), vector_obs.data()}; }
-  ObsView next_obs() const {
-    return {next_local_maps.data(), next_ped_maps.data(), next_vector_obs.data()};
+  ObsView obs() const {
+    return {has_maps ? local_maps.data() : nullptr, has_maps ? ped_maps.data() : nullptr,
+            vector_obs.data()};
   }
-  // Sizes the buffers (keeps their capacity between calls).
-  void Resize(int batch, const ObsSpec& spec);
+  ObsView next_obs() const {
+    return {has_maps ? next_local_maps.data() : nullptr, has_maps ? next_ped_maps.data() : nullptr,
+            next_vector_obs.data()};
+  }
+  // Sizes the buffers (keeps their capacity between calls): the maps (has_maps) when `maps`,
+  // the ray features when `features` > 0.
+  void Resize(int batch, const ObsSpec& spec, bool maps = true, int features = 0);
 };
 
 class ReplayBuffer {
  public:
-  // Throws ConfigError when the buffer would not fit in MemAvailable (/proc/meminfo).
-  ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int num_envs);
+  // Throws ConfigError when the buffer would not fit in MemAvailable (/proc/meminfo). With
+  // `rays` (SacLearner::replay_rays(): the learner's encoder is `rays`), the buffer also keeps
+  // each observation's ray features, computed once when it is added, and Sample hands them out
+  // instead of the maps: the update no longer unpacks and walks two maps per row (a sixth of
+  // its time, issue 27).
+  ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int num_envs,
+               const RaysConfig* rays = nullptr);
   ~ReplayBuffer();
   ReplayBuffer(const ReplayBuffer&) = delete;
   ReplayBuffer& operator=(const ReplayBuffer&) = delete;
 
   // Bytes the buffer allocates, computable before constructing it.
-  static int64_t RequiredBytes(const ReplayConfig& config, const ObsSpec& spec, int num_envs);
+  static int64_t RequiredBytes(const ReplayConfig& config, const ObsSpec& spec, int num_envs,
+                               const RaysConfig* rays = nullptr);
   // MemAvailable from /proc/meminfo in bytes (-1 when unreadable).
   static int64_t AvailableBytes();
   // One line: capacity, bytes per transition, total memory, sampling.
@@ -92,7 +107,8 @@ class ReplayBuffer {
            const uint8_t* kinds, const uint8_t* demos = nullptr);
 
   // Draws `batch` transitions; the buffer must hold at least one (size() > 0). With
-  // maps = false the maps are not unpacked (SacLearner::uses_maps() is false: encoder vector).
+  // maps = false the maps are not unpacked (SacLearner::uses_maps() is false: encoder vector);
+  // a buffer that keeps ray features gives them instead of the maps.
   // With `pool`, the rows (drawn in order first, so the stream is the same) are copied out on
   // its threads.
   void Sample(int batch, ReplayBatch* out, bool maps = true, ShardPool* pool = nullptr);
@@ -101,6 +117,8 @@ class ReplayBuffer {
   int64_t size() const;
   int64_t added() const { return added_; }
   int64_t capacity() const { return config_.capacity; }
+  // Ray features per observation kept beside the maps (0: none).
+  int ray_features() const { return rays_ ? rays_->size() : 0; }
   const ObsSpec& spec() const { return spec_; }
   int num_envs() const { return num_envs_; }
 
@@ -113,6 +131,8 @@ class ReplayBuffer {
  private:
   struct Store;
   void CopyRows(int lo, int hi, bool maps, ReplayBatch* out) const;
+  void ComputeRays(const ObsView& obs, int env, float* out) const;
+  void RecomputeRays();
   int64_t NewRow(const ObsView& obs, int env);
   void Unlink(int64_t row);
   void Link(int64_t row, int kind);
@@ -122,6 +142,8 @@ class ReplayBuffer {
   int num_envs_ = 0;
   int64_t rows_ = 0, finals_ = 0;
   int64_t local_bytes_ = 0, ped_bytes_ = 0;  // packed bytes per observation
+  RaysConfig rays_config_;
+  std::unique_ptr<RayFeatures> rays_;  // null: no ray features kept
   std::unique_ptr<Store> s_;
   std::vector<int64_t> pending_row_;  // per env: the row of its current observation
   std::vector<uint64_t> pending_serial_;

@@ -21,6 +21,7 @@
 #include "envs/sensor.h"
 #include "learner/checkpoint_format.h"
 #include "learner/networks.h"
+#include "learner/optim_step.h"
 #include "learner/shard_pool.h"
 #include "learner/tensor_util.h"
 
@@ -243,6 +244,17 @@ struct SacLearner::Impl {
         std::make_unique<torch::optim::Adam>(actor_params, torch::optim::AdamOptions(c.actor_lr));
     alpha_opt = std::make_unique<torch::optim::Adam>(std::vector<Tensor>{log_alpha},
                                                      torch::optim::AdamOptions(c.alpha_lr));
+    std::vector<std::pair<Tensor, Tensor>> targets;
+    auto pair_up = [&](const nn::Module& from, const nn::Module& to) {
+      const std::vector<Tensor> src = from.parameters(), dst = to.parameters();
+      for (size_t i = 0; i < src.size(); ++i) targets.emplace_back(src[i], dst[i]);
+    };
+    pair_up(*critic, *target_critic);
+    if (encoder->has_weights()) pair_up(*encoder, *target_encoder);
+    critic_step =
+        std::make_unique<ShardedAdamStep>(critic_opt.get(), critic_params, targets, pool.shards());
+    actor_step = std::make_unique<ShardedAdamStep>(
+        actor_opt.get(), actor_params, std::vector<std::pair<Tensor, Tensor>>{}, pool.shards());
   }
 
   // One update, its batch split into row shards that run on the pool's threads (torch's own
@@ -274,7 +286,8 @@ struct SacLearner::Impl {
     pool.Run([&](int s) {
       if (s < k) CriticShard(batch, eps, alpha, b, shards[s]);
     });
-    StepWithShardGradients(*critic_opt, critic_params, shards);
+    // With the Polyak average of the targets: nothing reads them before the next update.
+    critic_step->Run(pool, TakeGradients(shards), reducer, config.tau);
 
     // The actor on detached features, critics frozen (their weights get no gradient).
     for (auto& p : critic->parameters()) p.set_requires_grad(false);
@@ -292,7 +305,7 @@ struct SacLearner::Impl {
       if (bc && kept > 0) loss = loss + (bc_weight / kept) * sh.bc_sum;
       sh.grads = torch::autograd::grad({loss}, actor_params, {}, false, false, true);
     });
-    StepWithShardGradients(*actor_opt, actor_params, shards);
+    actor_step->Run(pool, TakeGradients(shards), reducer, config.tau);
     for (auto& p : critic->parameters()) p.set_requires_grad(true);
 
     std::vector<Tensor> logps;
@@ -306,8 +319,6 @@ struct SacLearner::Impl {
       alpha_opt->step();
       out.alpha_loss = alpha_loss.item<double>();
     }
-    Polyak(*critic, *target_critic, config.tau);
-    if (encoder->has_weights()) Polyak(*encoder, *target_encoder, config.tau);
     ++updates;
 
     for (const auto& sh : shards) {
@@ -342,8 +353,9 @@ struct SacLearner::Impl {
   void CriticShard(const ReplayBatch& batch, const Tensor& eps, const Tensor& alpha, int64_t b,
                    UpdateShard& sh) {
     const int n = int(sh.rows), first = int(sh.first);
-    const EncoderInput in = prepare(batch.obs(), n, first);
-    const EncoderInput next_in = prepare(batch.next_obs(), n, first);
+    auto rows = [](const std::vector<float>& v) { return v.empty() ? nullptr : v.data(); };
+    const EncoderInput in = prepare(batch.obs(), n, first, rows(batch.rays));
+    const EncoderInput next_in = prepare(batch.next_obs(), n, first, rows(batch.next_rays));
     sh.action = HostRows(batch.actions.data(), sh, kActionDim);
     const Tensor reward = HostRows(batch.rewards.data(), sh, 1);
     const Tensor not_done = FlagRows(batch.terminated, sh).neg_().add_(1.0);
@@ -391,22 +403,10 @@ struct SacLearner::Impl {
     sh.bc_value = sh.bc_sum.item<double>();
   }
 
-  // The shards' gradients summed into each parameter's .grad, averaged over the ranks, stepped.
-  void StepWithShardGradients(torch::optim::Optimizer& opt, const std::vector<Tensor>& params,
-                              std::vector<UpdateShard>& shards) {
-    torch::NoGradGuard guard;
-    for (size_t i = 0; i < params.size(); ++i) {
-      Tensor g;
-      for (auto& sh : shards) {
-        if (!sh.grads[i].defined()) continue;
-        g = g.defined() ? g.add_(sh.grads[i]) : sh.grads[i];
-      }
-      Tensor p = params[i];
-      p.mutable_grad() = g.defined() ? g : torch::zeros_like(p);
-    }
-    for (auto& sh : shards) sh.grads.clear();
-    ReduceGradients(opt, reducer);
-    opt.step();
+  static std::vector<std::vector<Tensor>> TakeGradients(std::vector<UpdateShard>& shards) {
+    std::vector<std::vector<Tensor>> grads;
+    for (auto& sh : shards) grads.push_back(std::move(sh.grads));
+    return grads;
   }
 
   std::string Serialize() const {
@@ -517,6 +517,8 @@ struct SacLearner::Impl {
   Tensor log_alpha;
   std::unique_ptr<torch::optim::Adam> critic_opt, actor_opt, alpha_opt;
   std::vector<Tensor> critic_params, actor_params;  // what each optimiser steps
+  // Their steps on the pool's threads (the critics' with the targets' Polyak average).
+  std::unique_ptr<ShardedAdamStep> critic_step, actor_step;
   // The update's threads: learner.torch_threads row shards (one on a GPU).
   ShardPool pool{device.is_cpu() ? std::max(1, config.torch_threads) : 1};
   int64_t updates = 0;
@@ -640,6 +642,9 @@ double SacLearner::GemmGflops(double seconds) {
 }
 int64_t SacLearner::updates() const { return impl_->updates; }
 bool SacLearner::uses_maps() const { return impl_->config.encoder != "vector"; }
+const RaysConfig* SacLearner::replay_rays() const {
+  return impl_->config.encoder == "rays" ? &impl_->config.rays : nullptr;
+}
 double SacLearner::alpha() const { return impl_->log_alpha.detach().exp().item<double>(); }
 int64_t SacLearner::num_parameters() const {
   int64_t n = 0;

@@ -132,9 +132,11 @@ class SacLearner {
 
   // As SacPolicy::Act, with the learner's current networks.
   void Act(const ObsView& obs, int n, bool deterministic, float* actions);
-  // One gradient step of the critics, the actor and alpha, then the Polyak update. The batch
-  // is split into config().torch_threads row shards that run in parallel; their gradients sum
-  // to the one-batch gradient (the same maths, up to float summation order).
+  // One gradient step of the critics (with the Polyak update of the targets, which nothing
+  // reads until the next update), the actor and alpha. The batch is split into
+  // config().torch_threads row shards that run in parallel; their gradients sum to the
+  // one-batch gradient (the same maths, up to float summation order), and the optimiser steps
+  // split the parameters over the same threads.
   SacLosses Update(const ReplayBatch& batch);
 
   std::unique_ptr<SacPolicy> MakePolicy() const;
@@ -165,6 +167,9 @@ class SacLearner {
   ShardPool* pool();
   // Whether the encoder reads the maps (replay.Sample(..., learner.uses_maps()) skips them).
   bool uses_maps() const;
+  // What the replay should keep per observation for this learner's updates: the `rays`
+  // encoder's settings (ReplayBuffer's `rays`), else null.
+  const RaysConfig* replay_rays() const;
   int64_t updates() const;
   double alpha() const;
   int64_t num_parameters() const;

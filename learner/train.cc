@@ -128,7 +128,7 @@ Trainer::Trainer(const TrainConfig& cfg, const TrainOptions& options, DistGroup*
                  "counters restored; the replay starts empty on every rank\n",
                  (long long)ranks_before, ranks_, ranks_ > 1 ? "s" : "");
   if (options.resume) env_ = MakeEnv(counters["env_steps"]);
-  replay_ = std::make_unique<ReplayBuffer>(cfg.replay, spec, n_);
+  replay_ = std::make_unique<ReplayBuffer>(cfg.replay, spec, n_, learner_->replay_rays());
   if (!from.empty() && cfg.checkpoint.replay) {
     if (!fs::exists(from / RunFolder::kReplayFile))
       throw InputError((from / RunFolder::kReplayFile).string(),

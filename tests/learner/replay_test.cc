@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "engine/policies.h"
+#include "envs/sensor.h"
 #include "tests/test_util.h"
 
 namespace socnav {
@@ -296,6 +297,69 @@ TEST(ReplayTest, SaveLoadSamplesTheSameAndRefusesBadFiles) {
 // ClassifyTransitions against the observation: a collision step is a collision; else "near" is
 // a visible pedestrian (the first slot's flag +1) within replay.near_ped_m, read from the
 // encoded distance of the observation after the step (the final one where the episode ended).
+// A buffer built with the rays encoder's settings hands out the features that the encoder
+// would compute from the maps, for first and next observations (final ones included), also
+// after the ring wrapped and after Save/Load (the features are recomputed, not stored).
+TEST(ReplayTest, KeptRayFeaturesEqualThoseOfTheMaps) {
+  const auto dir = testing::TempDir("replay-rays");
+  const ObsSpec spec{40, 4};
+  RaysConfig rays;
+  rays.count = 16;
+  ReplayConfig config;
+  config.capacity = 100;
+  config.final_capacity = 8;
+  ReplayBuffer plain(config, spec, 2), kept(config, spec, 2, &rays);
+  EXPECT_EQ(kept.ray_features(), 48);
+  EXPECT_GT(ReplayBuffer::RequiredBytes(config, spec, 2, &rays),
+            ReplayBuffer::RequiredBytes(config, spec, 2) + 100 * 48 * 4);
+  Rng rng(5);
+  RandomObs obs(spec, 2), fin(spec, 2);
+  // Mostly free space, so that the rays run some way before a wall or a pedestrian.
+  auto fill = [&](RandomObs& o) {
+    o.Fill(rng);
+    for (auto& c : o.local) c = rng.Below(12) == 0 ? uint8_t(kEgoOccupied) : uint8_t(kEgoFree);
+    for (auto& c : o.ped) c = uint8_t(rng.Below(30) == 0);
+  };
+  fill(obs);
+  plain.Start(obs.view());
+  kept.Start(obs.view());
+  for (int t = 0; t < 150; ++t) {
+    const float actions[4] = {1, 2, 3, 4}, rewards[2] = {float(t), 0};
+    const uint8_t term[2] = {uint8_t(t % 7 == 0), 0}, trunc[2] = {0, uint8_t(t % 11 == 0)};
+    fill(obs);
+    fill(fin);
+    plain.Add(actions, rewards, term, trunc, obs.view(), fin.view(), nullptr);
+    kept.Add(actions, rewards, term, trunc, obs.view(), fin.view(), nullptr);
+  }
+  const RayFeatures features(rays, spec.map_cells);
+  auto expect_features_of_maps = [&](ReplayBuffer& buffer, const char* what) {
+    ReplayBatch maps, got;
+    plain.Sample(64, &maps);
+    buffer.Sample(64, &got);
+    EXPECT_TRUE(maps.has_maps);
+    EXPECT_FALSE(got.has_maps) << what;
+    EXPECT_EQ(got.obs().local_maps, nullptr) << what;
+    EXPECT_EQ(got.rewards, maps.rewards) << what;  // the same rows
+    std::vector<float> want(got.rays.size()), want_next(got.rays.size());
+    features.Compute(maps.local_maps.data(), maps.ped_maps.data(), 64, want.data());
+    features.Compute(maps.next_local_maps.data(), maps.next_ped_maps.data(), 64, want_next.data());
+    EXPECT_EQ(got.rays, want) << what;
+    EXPECT_EQ(got.next_rays, want_next) << what;
+    // The features vary: the comparison is not between two constant arrays.
+    EXPECT_GT(std::set<float>(want.begin(), want.end()).size(), 10u) << what;
+  };
+  expect_features_of_maps(kept, "as added");
+  kept.Save(dir / "r.h5");
+  ReplayBuffer loaded(config, spec, 2, &rays);
+  loaded.Load(dir / "r.h5");
+  expect_features_of_maps(loaded, "after Save/Load");
+  // maps = false: neither maps nor features.
+  ReplayBatch none;
+  kept.Sample(8, &none, false);
+  EXPECT_TRUE(none.rays.empty());
+  EXPECT_FALSE(none.has_maps);
+}
+
 TEST(ClassifyTransitions, AgreesWithTheObservationsPedestrianSlot) {
   WorldConfig w;
   w.env.threads = 1;

@@ -172,14 +172,26 @@ std::vector<std::pair<std::string, Tensor>> Params(const std::string& checkpoint
   return out;
 }
 
-void ExpectSameAsReference(SacConfig c, const ObsSpec& spec, int batch_size, int threads) {
+// With `replay_features` the learner's batch carries the rays encoder's features and no maps,
+// as a replay built with SacLearner::replay_rays() hands it out; the reference reads the maps.
+void ExpectSameAsReference(SacConfig c, const ObsSpec& spec, int batch_size, int threads,
+                           bool replay_features = false) {
   c.torch_threads = threads;
   const ReplayBatch batch = RandomBatch(spec, batch_size);
+  ReplayBatch learner_batch = batch;
+  if (replay_features) {
+    const RayFeatures rays(c.rays, spec.map_cells);
+    learner_batch.Resize(batch_size, spec, false, rays.size());
+    rays.Compute(batch.local_maps.data(), batch.ped_maps.data(), batch_size,
+                 learner_batch.rays.data());
+    rays.Compute(batch.next_local_maps.data(), batch.next_ped_maps.data(), batch_size,
+                 learner_batch.next_rays.data());
+  }
   SacLearner learner(c, spec);
   Reference reference(c, spec, learner.SaveToString());
   constexpr int kUpdates = 6;
   for (int i = 0; i < kUpdates; ++i) {
-    const SacLosses got = learner.Update(batch), want = reference.Update(batch, i);
+    const SacLosses got = learner.Update(learner_batch), want = reference.Update(batch, i);
     EXPECT_NEAR(got.critic, want.critic, 1e-5 * (1 + std::fabs(want.critic))) << "update " << i;
     EXPECT_NEAR(got.actor, want.actor, 1e-5 * (1 + std::fabs(want.actor))) << "update " << i;
     EXPECT_NEAR(got.alpha_loss, want.alpha_loss, 1e-5) << "update " << i;
@@ -235,6 +247,7 @@ TEST(SacReferenceTest, ShardedUpdateEqualsThePlainUpdateWithRaysAndCloning) {
   SacConfig c = Config("rays");
   c.bc.weight = 0.5;
   for (int threads : {1, 2}) ExpectSameAsReference(c, spec, 64, threads);
+  ExpectSameAsReference(c, spec, 64, 2, /*replay_features=*/true);
 }
 
 }  // namespace
