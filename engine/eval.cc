@@ -368,23 +368,118 @@ std::string FormatTable(const nlohmann::json& s) {
 namespace {
 
 // The episode loop: hands the pending episodes to the env slots, steps the local and global
-// planners, and records every episode as it ends. Returns false when stopped before the end.
-bool RunEpisodes(const EvalRunConfig& config, const std::vector<std::string>& maps,
-                 const std::vector<EvalEpisode>& list, const std::vector<int>& pending,
-                 LocalPolicy& policy, EvalFolder& folder, TrajectoryWriter* writer,
-                 const EvalOptions& options, std::map<int, PartialLine>* done,
-                 int64_t* finished_here) {
-  const int num_envs = std::max(1, std::min<int>(config.eval.num_envs, int(pending.size())));
-  BatchEnv env(config, num_envs, maps);
-  env.set_auto_reset(false);
-  Replanner replanner(config.global, env);
-  ProgressLine progress(options.progress, 0.25);
-  const int64_t total = int64_t(list.size()), resumed = int64_t(done->size());
-  const auto t0 = std::chrono::steady_clock::now();
-  auto print_progress = [&] {
-    const int64_t n = int64_t(done->size()), here = n - resumed;
+// planners, and records every episode as it ends. Run() returns false when stopped before the
+// end.
+class EpisodeLoop {
+ public:
+  EpisodeLoop(const EvalRunConfig& config, const std::vector<std::string>& maps,
+              const std::vector<EvalEpisode>& list, const std::vector<int>& pending,
+              LocalPolicy& policy, EvalFolder& folder, TrajectoryWriter* writer,
+              const EvalOptions& options, std::map<int, PartialLine>* done, int64_t* finished_here)
+      : config_(config),
+        list_(list),
+        pending_(pending),
+        policy_(policy),
+        folder_(folder),
+        writer_(writer),
+        options_(options),
+        done_(*done),
+        finished_here_(*finished_here),
+        num_envs_(std::max(1, std::min<int>(config.eval.num_envs, int(pending.size())))),
+        env_(config, num_envs_, maps),
+        replanner_(config.global, env_),
+        progress_(options.progress, 0.25),
+        resumed_(int64_t(done->size())),
+        t0_(std::chrono::steady_clock::now()),
+        slot_ordinal_(static_cast<size_t>(num_envs_), -1),
+        traj_(static_cast<size_t>(num_envs_)) {
+    env_.set_auto_reset(false);
+  }
+
+  bool Run() {
+    for (int e = 0; e < num_envs_; ++e) HandOut(e);
+    replanner_.Update(env_);
+    Record(RecordWaypoints);
+    bool stopped = false;
+    for (int64_t step = 0; active_ > 0; ++step) {
+      if (StopRequested()) {
+        stopped = true;
+        break;
+      }
+      policy_.Act(env_, step);
+      env_.Step();
+      // With auto-reset off an env that ended keeps its final state until it is handed a key.
+      Record(RecordState);
+      for (const EpisodeRecord& r : env_.finished()) Finish(r);
+      if (!StopRequested())
+        for (int e = 0; e < num_envs_; ++e)
+          if (env_.done()[e] && slot_ordinal_[size_t(e)] < 0) HandOut(e);
+      replanner_.Update(env_);
+      Record(RecordWaypoints);
+      if (progress_.Due()) PrintProgress();
+    }
+    replanner_.Drain();
+    if (writer_) writer_->Finish();
+    PrintProgress();
+    return !stopped && active_ == 0;
+  }
+
+ private:
+  // The next pending episode into slot e, with its trajectory started when one is written.
+  void HandOut(int e) {
+    if (next_ >= pending_.size()) return;
+    const EvalEpisode& ep = list_[size_t(pending_[next_++])];
+    env_.ResetEnv(e, ep.key);
+    slot_ordinal_[size_t(e)] = ep.ordinal;
+    ++active_;
+    if (!writer_) return;
+    auto t = std::make_unique<EpisodeTrajectory>();
+    t->ordinal = ep.ordinal;
+    t->num_peds = ep.num_peds;
+    t->goal_x = env_.goal(e).x;
+    t->goal_y = env_.goal(e).y;
+    for (int i = 1; i <= ep.num_peds; ++i)
+      t->peds_model.push_back(env_.ped_uses_sfm(env_.crowd().Slot(e, i)) ? 1 : 0);
+    RecordState(env_, e, *t);
+    traj_[size_t(e)] = std::move(t);
+  }
+
+  void Record(void (*what)(const BatchEnv&, int, EpisodeTrajectory&)) {
+    if (!writer_) return;
+    for (int e = 0; e < num_envs_; ++e)
+      if (slot_ordinal_[size_t(e)] >= 0) what(env_, e, *traj_[size_t(e)]);
+  }
+
+  bool StopRequested() const {
+    return (options_.stop && options_.stop->load()) ||
+           (options_.stop_after >= 0 && finished_here_ >= options_.stop_after);
+  }
+
+  // An ended episode: its line in the partial file, its trajectory to the writer.
+  void Finish(const EpisodeRecord& r) {
+    const int ord = slot_ordinal_[size_t(r.env)];
+    if (ord < 0) return;
+    const EvalEpisode& ep = list_[size_t(ord)];
+    if (writer_) {
+      auto& t = traj_[size_t(r.env)];
+      t->attrs = RecordToJson(r);
+      t->attrs.erase("env");
+      t->attrs["episode"] = ord;
+      t->attrs["mode"] = ep.cooperative ? "coop" : "uncoop";
+      t->attrs["local"] = config_.eval.local;
+      t->attrs["global"] = config_.global.planner;
+      writer_->Push(std::move(t));
+    }
+    done_[ord] = folder_.Append(ep, r);
+    slot_ordinal_[size_t(r.env)] = -1;
+    --active_;
+    ++finished_here_;
+  }
+
+  void PrintProgress() {
+    const int64_t total = int64_t(list_.size()), n = int64_t(done_.size()), here = n - resumed_;
     const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
     const std::string eta =
         here > 0 ? FormatClock(elapsed / double(here) * double(total - n)) : std::string("?");
     char buf[160];
@@ -392,86 +487,29 @@ bool RunEpisodes(const EvalRunConfig& config, const std::vector<std::string>& ma
                   (long long)n, (long long)total,
                   total > 0 ? 100.0 * double(n) / double(total) : 100.0,
                   FormatClock(elapsed).c_str(), eta.c_str());
-    progress.Print(buf);
-  };
-
-  std::vector<int> slot_ordinal(static_cast<size_t>(num_envs), -1);
-  std::vector<std::unique_ptr<EpisodeTrajectory>> traj(static_cast<size_t>(num_envs));
-  size_t next = 0;
-  int active = 0;
-  auto hand_out = [&](int e) {
-    if (next >= pending.size()) return;
-    const EvalEpisode& ep = list[size_t(pending[next++])];
-    env.ResetEnv(e, ep.key);
-    slot_ordinal[size_t(e)] = ep.ordinal;
-    ++active;
-    if (!writer) return;
-    auto t = std::make_unique<EpisodeTrajectory>();
-    t->ordinal = ep.ordinal;
-    t->num_peds = ep.num_peds;
-    t->goal_x = env.goal(e).x;
-    t->goal_y = env.goal(e).y;
-    for (int i = 1; i <= ep.num_peds; ++i)
-      t->peds_model.push_back(env.ped_uses_sfm(env.crowd().Slot(e, i)) ? 1 : 0);
-    RecordState(env, e, *t);
-    traj[size_t(e)] = std::move(t);
-  };
-  auto record = [&](void (*what)(const BatchEnv&, int, EpisodeTrajectory&)) {
-    if (writer)
-      for (int e = 0; e < num_envs; ++e)
-        if (slot_ordinal[size_t(e)] >= 0) what(env, e, *traj[size_t(e)]);
-  };
-  auto stop_requested = [&] {
-    return (options.stop && options.stop->load()) ||
-           (options.stop_after >= 0 && *finished_here >= options.stop_after);
-  };
-  // An ended episode: its line in the partial file, its trajectory to the writer.
-  auto finish = [&](const EpisodeRecord& r) {
-    const int ord = slot_ordinal[size_t(r.env)];
-    if (ord < 0) return;
-    const EvalEpisode& ep = list[size_t(ord)];
-    if (writer) {
-      auto& t = traj[size_t(r.env)];
-      t->attrs = RecordToJson(r);
-      t->attrs.erase("env");
-      t->attrs["episode"] = ord;
-      t->attrs["mode"] = ep.cooperative ? "coop" : "uncoop";
-      t->attrs["local"] = config.eval.local;
-      t->attrs["global"] = config.global.planner;
-      writer->Push(std::move(t));
-    }
-    (*done)[ord] = folder.Append(ep, r);
-    slot_ordinal[size_t(r.env)] = -1;
-    --active;
-    ++*finished_here;
-  };
-
-  for (int e = 0; e < num_envs; ++e) hand_out(e);
-  replanner.Update(env);
-  record(RecordWaypoints);
-  bool stopped = false;
-  for (int64_t step = 0; active > 0; ++step) {
-    if (stop_requested()) {
-      stopped = true;
-      break;
-    }
-    policy.Act(env, step);
-    env.Step();
-    // With auto-reset off an env that ended keeps its final state until it is handed a key.
-    record(RecordState);
-    for (const EpisodeRecord& r : env.finished()) finish(r);
-    if (!stop_requested())
-      for (int e = 0; e < num_envs; ++e)
-        if (env.done()[e] && slot_ordinal[size_t(e)] < 0) hand_out(e);
-    replanner.Update(env);
-    record(RecordWaypoints);
-    if (progress.Due()) print_progress();
+    progress_.Print(buf);
   }
-  replanner.Drain();
-  if (writer) writer->Finish();
-  print_progress();
-  return !stopped && active == 0;
-}
+
+  const EvalRunConfig& config_;
+  const std::vector<EvalEpisode>& list_;
+  const std::vector<int>& pending_;
+  LocalPolicy& policy_;
+  EvalFolder& folder_;
+  TrajectoryWriter* writer_;
+  const EvalOptions& options_;
+  std::map<int, PartialLine>& done_;
+  int64_t& finished_here_;
+  const int num_envs_;
+  BatchEnv env_;
+  Replanner replanner_;
+  ProgressLine progress_;
+  const int64_t resumed_;
+  const std::chrono::steady_clock::time_point t0_;
+  std::vector<int> slot_ordinal_;  // per slot: the episode it runs, -1 when idle
+  std::vector<std::unique_ptr<EpisodeTrajectory>> traj_;
+  size_t next_ = 0;  // into pending_
+  int active_ = 0;
+};
 
 }  // namespace
 
@@ -505,8 +543,9 @@ EvalResult RunEval(const EvalRunConfig& input, const EvalOptions& options) {
                      list.size(), skipped ? " (skipped unreadable lines)" : "");
     }
     const bool finished =
-        pending.empty() || RunEpisodes(config, resolved.maps, list, pending, *policy, folder,
-                                       writer.get(), options, &done, &finished_here);
+        pending.empty() || EpisodeLoop(config, resolved.maps, list, pending, *policy, folder,
+                                       writer.get(), options, &done, &finished_here)
+                               .Run();
     writer.reset();
     result.done = int64_t(done.size());
     if (!finished || result.done < result.total) return result;
