@@ -21,15 +21,17 @@ for p in "$res"/policies/general-s*.ckpt; do
   s=$(basename "$p" .ckpt)
   rows+=("$s:sac:$p:none" "$s-ppp:sac:$p:ppp")
 done
-# Our later presets, with PPP only: general_close.yaml (close-s<seed>, exported here) and
-# general_observed.yaml (issue 31's, exported under experiments/results/unknown/policies/).
-for p in "$res"/policies/close-s*.ckpt experiments/results/unknown/policies/observed-s*.ckpt; do
+# Our later presets, with PPP only: general_close.yaml (close-s<seed>, exported here), its
+# layout-count curve (ccurve<N>-s<seed>: general_close.yaml on configs/scenes/general-<N>.yaml)
+# and general_observed.yaml (issue 31's, exported under experiments/results/unknown/policies/).
+for p in "$res"/policies/close-s*.ckpt "$res"/policies/ccurve*-s*.ckpt \
+  experiments/results/unknown/policies/observed-s*.ckpt; do
   [ -e "$p" ] || continue
   rows+=("$(basename "$p" .ckpt)-ppp:sac:$p:ppp")
 done
-# The layout-count curve (curve<N>-s<seed>) and the time-to-collision reward (ttc-s<seed>) were
-# evaluated before the replanner fix of d3f07b4: their summaries are kept apart, in
-# experiments/results/general/eval-before-fix/, and not redone here.
+# general.yaml's layout-count curve (curve<N>-s<seed>) and the time-to-collision reward
+# (ttc-s<seed>) were evaluated before the replanner fix of d3f07b4: their summaries are kept
+# apart, in experiments/results/general/eval-before-fix/, and not redone here.
 for s in 0 5 6; do rows+=("tuned-s$s-ppp:sac:$sweep/tuned-s$s.ckpt:ppp"); done
 for s in 0 1 2; do rows+=("memory-s$s-ppp:sac:$t1/memory-s$s.ckpt:ppp"); done
 

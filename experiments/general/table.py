@@ -31,9 +31,13 @@ LABELS = {
     "ttc-ppp": "general_ttc+PPP (ours)",
     "curve7-ppp": "general on 7 layouts+PPP (ours)", "curve51-ppp": "general on 51 layouts+PPP (ours)",
     "curve2007-ppp": "general on 2,007 layouts+PPP (ours)",
+    "ccurve7-ppp": "general_close on 7 layouts+PPP (ours)",
+    "ccurve51-ppp": "general_close on 51 layouts+PPP (ours)",
+    "ccurve2007-ppp": "general_close on 2,007 layouts+PPP (ours)",
 }
-ORDER = ["close-ppp", "observed-ppp", "general-ppp", "general", "ttc-ppp", "curve7-ppp", "curve51-ppp", "curve2007-ppp", "tuned-ppp", "memory-ppp", "dwa-ppp", "dwa", "straight-ppp",
-         "straight"]
+ORDER = ["close-ppp", "ccurve7-ppp", "ccurve51-ppp", "ccurve2007-ppp", "observed-ppp",
+         "general-ppp", "general", "ttc-ppp", "curve7-ppp", "curve51-ppp", "curve2007-ppp",
+         "tuned-ppp", "memory-ppp", "dwa-ppp", "dwa", "straight-ppp", "straight"]
 PAPER = {"dwa": "dwa", "dwa-ppp": "dwa-ppp"}  # rows of table1.json with the paper's values
 # Our seeded presets against the deterministic heuristics: the difference per training seed
 # (the same episodes), mean ± the 95 % t-interval over seeds.
