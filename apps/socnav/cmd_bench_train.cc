@@ -18,6 +18,7 @@ namespace socnav::cli {
 namespace {
 
 struct BenchTrainArgs {
+  std::string config_path;              // --config
   std::vector<std::string> positional;  // [config.yaml] then key=value overrides
   double seconds = 60;
   int64_t warmup = 5000;
@@ -28,7 +29,7 @@ struct BenchTrainArgs {
 };
 
 int RunBenchTrain(const BenchTrainArgs& args) {
-  std::string config_path;
+  std::string config_path = args.config_path;
   std::vector<std::string> overrides;
   SplitConfigArgs("bench train", args.positional, &config_path, &overrides);
   if (config_path.empty()) config_path = SOCNAV_SOURCE_DIR "/configs/train/rrl.yaml";
@@ -116,6 +117,7 @@ void AddBenchTrainCommand(CLI::App* bench, Runner* run) {
       "train", "env steps/s and updates/s of a training run at its configured update ratio");
   cmd->add_option("args", args->positional,
                   "[config.yaml (default configs/train/rrl.yaml)] then key.sub=value overrides");
+  AddConfigFileOption(cmd, &args->config_path);
   cmd->add_option("--seconds", args->seconds, "run time, warm-up included (default 60)");
   cmd->add_option("--warmup", args->warmup, "random warm-up env steps (default 5000)");
   cmd->add_option("--replay", args->replay,

@@ -12,6 +12,7 @@ namespace socnav::cli {
 namespace {
 
 struct EvalArgs {
+  std::string config_path;              // --config
   std::vector<std::string> positional;  // [config.yaml] then key=value overrides
   std::string local, global, peds, modes, scenes, out;
   int episodes = -1, envs = -1, threads = -1;
@@ -75,7 +76,7 @@ std::string SafeName(std::string s) {
 }
 
 int RunEvalCommand(const EvalArgs& args) {
-  std::string config_path;
+  std::string config_path = args.config_path;
   std::vector<std::string> overrides;
   SplitConfigArgs("eval", args.positional, &config_path, &overrides);
   if (!config_path.empty() && !std::filesystem::is_regular_file(config_path))
@@ -133,6 +134,7 @@ void AddEvalCommand(CLI::App& root, Runner* run) {
   cmd->add_option(
       "args", args->positional,
       "[config.yaml] then key.sub=value overrides (e.g. configs/eval/table1.yaml eval.episodes=5)");
+  AddConfigFileOption(cmd, &args->config_path);
   cmd->add_option("--local", args->local,
                   "local planner: straight, random, dwa, sac:<checkpoint> (the mean action), "
                   "sac-sample:<checkpoint> (sampled actions), yield:<any of these> (with a "

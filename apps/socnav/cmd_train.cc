@@ -15,6 +15,7 @@ namespace socnav::cli {
 namespace {
 
 struct TrainArgs {
+  std::string config_path;              // --config
   std::vector<std::string> positional;  // config.yaml, then key=value overrides
   std::string out;
   int64_t budget_steps = -1;
@@ -25,7 +26,7 @@ struct TrainArgs {
 };
 
 int RunTrainCommand(const TrainArgs& args) {
-  std::string config_path;
+  std::string config_path = args.config_path;
   std::vector<std::string> overrides;
   SplitConfigArgs("train", args.positional, &config_path, &overrides);
   if (config_path.empty())
@@ -119,6 +120,7 @@ void AddTrainCommand(CLI::App& root, Runner* run) {
   cmd->add_option("args", args->positional,
                   "config.yaml then key.sub=value overrides (e.g. configs/train/quick.yaml "
                   "train.num_envs=16)");
+  AddConfigFileOption(cmd, &args->config_path);
   cmd->add_option("--out", args->out, "run folder (default runs/<train.name or config stem>)");
   cmd->add_option("--budget-steps", args->budget_steps,
                   "stop at this many env steps in total (overrides train.budget_steps)");

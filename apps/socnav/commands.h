@@ -28,6 +28,9 @@ struct ConfigArgs {
   }
 };
 void AddConfigArgs(CLI::App* cmd, ConfigArgs* args);
+// `--config FILE`, the one way every command that reads a config file takes it. train, eval and
+// bench train also take the file as their first argument (SplitConfigArgs), not both at once.
+void AddConfigFileOption(CLI::App* cmd, std::string* config_path);
 
 // SIGINT and SIGTERM, while an object lives, set a flag that long runs (eval, train) poll between
 // steps so they can save what they have; a second signal ends the process the default way.
@@ -47,7 +50,8 @@ class StopSignals {
 };
 
 // Positional `[config.yaml] [key.sub=value ...]`: the first argument without '=' (before any
-// override) is the config file, the rest are overrides; anything else is a UsageError.
+// override) is the config file, the rest are overrides; anything else is a UsageError, and so is
+// a config file when `config_path` already holds one (from --config).
 void SplitConfigArgs(const std::string& command, const std::vector<std::string>& positional,
                      std::string* config_path, std::vector<std::string>* overrides);
 

@@ -18,9 +18,13 @@
 
 namespace socnav::cli {
 
-void AddConfigArgs(CLI::App* cmd, ConfigArgs* args) {
-  cmd->add_option("--config", args->config_path, "YAML config file (default: built-in defaults)")
+void AddConfigFileOption(CLI::App* cmd, std::string* config_path) {
+  cmd->add_option("--config", *config_path, "YAML config file (default: built-in defaults)")
       ->check(CLI::ExistingFile);
+}
+
+void AddConfigArgs(CLI::App* cmd, ConfigArgs* args) {
+  AddConfigFileOption(cmd, &args->config_path);
   cmd->add_option("overrides", args->overrides, "config overrides, key.sub=value");
 }
 
@@ -61,9 +65,13 @@ const char* StopSignals::Describe() const {
 
 void SplitConfigArgs(const std::string& command, const std::vector<std::string>& positional,
                      std::string* config_path, std::vector<std::string>* overrides) {
+  const bool from_option = !config_path->empty();
   for (const std::string& a : positional) {
     if (a.find('=') != std::string::npos) {
       overrides->push_back(a);
+    } else if (from_option && overrides->empty()) {
+      throw UsageError(command + ": the config is given twice (--config " + *config_path +
+                       " and '" + a + "'); give it once");
     } else if (config_path->empty() && overrides->empty()) {
       *config_path = a;
     } else {

@@ -197,3 +197,35 @@ TEST(TrainCli, AFolderInUseRefusesASecondTrainOrEval) {
 
 }  // namespace
 }  // namespace socnav
+
+namespace socnav {
+namespace {
+
+// `--config FILE` works for train and eval as it does for maps, plan and bench (issue 29): the
+// same resolved config as the file given first; both at once is a usage error.
+TEST(ConfigFlag, TrainAndEvalTakeTheConfigAsAnOptionToo) {
+  const std::string src = SOCNAV_SOURCE_DIR;
+  const auto positional =
+      testing::RunCommand(kBin + " train " + kQuick + " train.num_envs=3 --print-config");
+  const auto option =
+      testing::RunCommand(kBin + " train --config " + kQuick + " train.num_envs=3 --print-config");
+  ASSERT_EQ(positional.status, 0) << positional.output;
+  ASSERT_EQ(option.status, 0) << option.output;
+  EXPECT_EQ(option.output, positional.output);
+  EXPECT_NE(option.output.find("num_envs: 3"), std::string::npos) << option.output;
+  const auto twice =
+      testing::RunCommand(kBin + " train --config " + kQuick + " " + kQuick + " --print-config");
+  EXPECT_EQ(twice.status, 2) << twice.output;
+  EXPECT_NE(twice.output.find("given twice"), std::string::npos) << twice.output;
+
+  const fs::path dir = testing::TempDir("config_flag_eval");
+  const auto e = testing::RunCommand(kBin + " eval --config " + src +
+                                     "/configs/eval/quick.yaml episode.max_steps=30 --episodes 1"
+                                     " --peds 3 --modes coop --quiet --local straight --out " +
+                                     (dir / "eval").string());
+  ASSERT_EQ(e.status, 0) << e.output;
+  EXPECT_TRUE(fs::exists(dir / "eval" / "summary.json"));
+}
+
+}  // namespace
+}  // namespace socnav
