@@ -75,8 +75,7 @@ void ShardedAdamStep::SumGradients(int shard, std::vector<std::vector<Tensor>>& 
 void ShardedAdamStep::StepAndAverage(int shard, double tau) {
   torch::NoGradGuard guard;
   // The group's options, as Adam::step reads them (a loaded optimiser brings its own).
-  const auto& o =
-      static_cast<const torch::optim::AdamOptions&>(opt_->param_groups()[0].options());
+  const auto& o = static_cast<const torch::optim::AdamOptions&>(opt_->param_groups()[0].options());
   const double beta1 = std::get<0>(o.betas()), beta2 = std::get<1>(o.betas());
   for (int i : mine_[size_t(shard)]) {
     Tensor p = params_[size_t(i)];

@@ -27,8 +27,8 @@ class ShardedAdamStep {
   // grads[s][i]: shard s's gradient of params[i] (undefined: none from that shard). Their sum
   // becomes params[i].grad (zeros when no shard has one), averaged over the ranks by `reducer`
   // when there is one, then Adam steps and the Polyak pairs follow.
-  void Run(ShardPool& pool, std::vector<std::vector<torch::Tensor>> grads,
-           GradientReducer* reducer, double tau);
+  void Run(ShardPool& pool, std::vector<std::vector<torch::Tensor>> grads, GradientReducer* reducer,
+           double tau);
 
  private:
   void SumGradients(int shard, std::vector<std::vector<torch::Tensor>>& grads);

@@ -67,8 +67,7 @@ TEST(ShardedAdamStep, EqualsAdamStepAndPolyakBitForBit) {
           Tensor g;
           for (auto& sg : grads)
             if (sg[i].defined()) g = g.defined() ? g + sg[i] : sg[i].clone();
-          theirs.params[i].mutable_grad() =
-              g.defined() ? g : torch::zeros_like(theirs.params[i]);
+          theirs.params[i].mutable_grad() = g.defined() ? g : torch::zeros_like(theirs.params[i]);
         }
       }
       opt_theirs.step();
@@ -93,8 +92,8 @@ TEST(ShardedAdamStep, EqualsAdamStepAndPolyakBitForBit) {
       auto key = [](const Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); };
       const auto& a =
           static_cast<torch::optim::AdamParamState&>(*opt_mine.state().at(key(mine.params[i])));
-      const auto& b = static_cast<torch::optim::AdamParamState&>(
-          *opt_theirs.state().at(key(theirs.params[i])));
+      const auto& b =
+          static_cast<torch::optim::AdamParamState&>(*opt_theirs.state().at(key(theirs.params[i])));
       EXPECT_EQ(a.step(), 5);
       EXPECT_TRUE(torch::equal(a.exp_avg_sq(), b.exp_avg_sq())) << i;
     }
