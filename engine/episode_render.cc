@@ -90,6 +90,7 @@ EpisodeView LoadEpisodeView(const h5::File& file, int episode, const std::string
                                          : std::vector<uint8_t>(v.peds_active.size(), 1);
   v.waypoints = g.Read<float>("waypoints");
   v.peds_model = g.Has("peds_model") ? g.Read<uint8_t>("peds_model") : std::vector<uint8_t>();
+  v.peds_group = g.Has("peds_group") ? g.Read<uint8_t>("peds_group") : std::vector<uint8_t>();
   v.rows = int(rdims[0]);
   v.num_peds = int(pdims[1]);
   if (v.rows < 1) throw InputError(file.file_path(), "episode " + name + " has no steps");
@@ -268,6 +269,16 @@ const Image& EpisodePainter::Frame(int t) {
     path.push_back({v_.robot[size_t(k) * 5], v_.robot[size_t(k) * 5 + 1]});
   c.Polyline(path, colors::kPath, 2.0);
 
+  // Groups: a line from each member to its leader, under the bodies.
+  for (int i = 0; i < v_.num_peds && size_t(i) < v_.peds_group.size(); ++i) {
+    const int leader = int(v_.peds_group[size_t(i)]) - 1;
+    if (leader < 0 || leader == i || leader >= v_.num_peds) continue;
+    const size_t k = size_t(t) * v_.num_peds + i, kl = size_t(t) * v_.num_peds + leader;
+    if (!v_.peds_active[k] || !v_.peds_active[kl]) continue;
+    c.Polyline(
+        {{v_.peds_xy[2 * k], v_.peds_xy[2 * k + 1]}, {v_.peds_xy[2 * kl], v_.peds_xy[2 * kl + 1]}},
+        colors::kGroup, 3.0);
+  }
   // Pedestrians: seen ones filled, the others hollow; headings from the last step's motion.
   for (int i = 0; i < v_.num_peds; ++i) {
     const size_t k = size_t(t) * v_.num_peds + i;

@@ -36,6 +36,7 @@ struct EpisodeView {
   std::vector<float> peds_xy;                      // [rows, P, 2]
   std::vector<uint8_t> peds_active, peds_visible;  // [rows, P]
   std::vector<uint8_t> peds_model;                 // [P] 1: moved by SFM (a dot on its body)
+  std::vector<uint8_t> peds_group;                 // [P] its group's leader, 1-based; 0 alone
   std::vector<float> waypoints;                    // [R, 3] step, x, y
   double goal_x = 0, goal_y = 0, goal_radius_m = 0.3;
   double ped_radius_m = 0.5, body_radius_m = 0.15, dt_s = 0.1, inflation_radius_m = 0.25;

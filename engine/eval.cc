@@ -438,8 +438,11 @@ class EpisodeLoop {
     t->num_peds = ep.num_peds;
     t->goal_x = env_.goal(e).x;
     t->goal_y = env_.goal(e).y;
-    for (int i = 1; i <= ep.num_peds; ++i)
-      t->peds_model.push_back(env_.ped_uses_sfm(env_.crowd().Slot(e, i)) ? 1 : 0);
+    for (int i = 1; i <= ep.num_peds; ++i) {
+      const int k = env_.crowd().Slot(e, i);
+      t->peds_model.push_back(env_.ped_uses_sfm(k) ? 1 : 0);
+      t->peds_group.push_back(uint8_t(std::max(0, env_.ped_group(k))));  // crowd index = 1-based
+    }
     RecordState(env_, e, *t);
     traj_[size_t(e)] = std::move(t);
   }

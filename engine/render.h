@@ -42,6 +42,7 @@ inline constexpr Rgb kRobot{30, 90, 220};
 inline constexpr Rgb kRobotHeading{10, 30, 110};
 inline constexpr Rgb kFieldOfView{90, 150, 255};
 inline constexpr Rgb kHiddenPedestrian{165, 165, 170};
+inline constexpr Rgb kGroup{240, 150, 40};  // the line joining a group's members
 inline constexpr Rgb kOutline{40, 30, 20};
 inline constexpr Rgb kOldPath{110, 110, 120};
 inline constexpr Rgb kNewPath{0, 150, 70};

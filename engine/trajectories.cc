@@ -91,6 +91,7 @@ void TrajectoryWriter::Write(const EpisodeTrajectory& t) {
   g.Write<uint8_t>("peds_active", t.peds_active, {rows, peds});
   g.Write<uint8_t>("peds_visible", t.peds_visible, {rows, peds});
   g.Write<uint8_t>("peds_model", t.peds_model, {peds});
+  g.Write<uint8_t>("peds_group", t.peds_group, {peds});
   g.Write<float>("waypoints", t.waypoints, {t.waypoints.size() / 3, 3});
   for (const auto& [key, v] : t.attrs.items()) {
     if (v.is_boolean())

@@ -26,6 +26,7 @@ struct EpisodeTrajectory {
   std::vector<uint8_t> peds_active;   // [T+1, P]
   std::vector<uint8_t> peds_visible;  // [T+1, P] 1: the robot's sensor saw it
   std::vector<uint8_t> peds_model;    // [P] 0: ORCA, 1: the social force model (crowd.model)
+  std::vector<uint8_t> peds_group;    // [P] 0: alone; else its group's leader, 1-based (1..P)
   std::vector<float> waypoints;       // [R, 3] step, x, y: each set in force from that step on
   std::vector<Waypoint> last_set;     // the last recorded set (for change detection)
   double goal_x = 0, goal_y = 0;

@@ -17,6 +17,7 @@ add_library(socnav_envs
   crowd.cc
   social_metrics.cc
   sfm.cc
+  groups.cc
   map_belief.cc
   batch_env.cc
   observation.cc

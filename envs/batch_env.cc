@@ -28,6 +28,10 @@ void CheckWorldConfig(const WorldConfig& config) {
   if (config.crowd.peds_min > config.crowd.peds_max)
     throw ConfigError("config: crowd.peds_min (" + std::to_string(config.crowd.peds_min) +
                       ") is above crowd.peds_max (" + std::to_string(config.crowd.peds_max) + ")");
+  if (config.crowd.talk_share > 0 && config.crowd.group_lambda <= 0)
+    throw ConfigError(
+        "config: crowd.talk_share is for groups, and crowd.group_lambda is 0 (no groups); "
+        "set crowd.group_lambda (1.1 is pedsim_simulator's) or use crowd.wait_share");
   const int aside = config.crowd.StepAsideAfterSteps(config.orca.dt);
   if (aside >= config.crowd.stuck_steps)
     throw ConfigError(
@@ -228,10 +232,14 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
              key.cooperative, spec.start_x, spec.start_y, s.rng, planner, crowd_, paths_);
   // Who moves each pedestrian; `mix` draws from a stream of its own, so the crowd's stream (and
   // with it every ORCA episode) stays what it is.
+  // A group's members take their leader's model (a lower slot, so drawn already).
   Rng model_rng(key.seed, key.index, kCrowdModelStream);
-  for (int i = 0; i < capacity_; ++i)
-    ped_sfm_[size_t(crowd_.Slot(env, i))] =
-        i > 0 && uses_sfm_ && (!uses_orca_ || model_rng.Uniform(0, 1) < 0.5);
+  for (int i = 0; i < capacity_; ++i) {
+    const size_t k = size_t(crowd_.Slot(env, i));
+    ped_sfm_[k] = i > 0 && uses_sfm_ && (!uses_orca_ || model_rng.Uniform(0, 1) < 0.5);
+    const int leader = paths_.group[k];
+    if (leader >= 0) ped_sfm_[k] = ped_sfm_[size_t(crowd_.Slot(env, leader))];
+  }
   s.record = EpisodeRecord{};
   s.record.cooperative = key.cooperative;
   s.record.num_peds = key.num_peds;
@@ -445,13 +453,14 @@ void BatchEnv::StepEnv(int env, int thread) {
   const double moved = Dist(robot.x, robot.y, px0, py0);
   crowd_.vx[rslot] = float((robot.x - px0) / config_.robot.dt_s);
   crowd_.vy[rslot] = float((robot.y - py0) / config_.robot.dt_s);
-  SetPreferredVelocities(config_.orca, env, crowd_, paths_);
+  const uint8_t* sfm_row = &ped_sfm_[size_t(rslot)];
+  SetPreferredVelocities(config_.orca, env, crowd_, paths_, sfm_row);
   if (uses_orca_)
     OrcaComputeVelocities(config_.orca, obstacles_, crowd_, env, env + 1,
                           workspace_->scratch(thread));
   if (uses_sfm_)  // overwrites the new velocities of its pedestrians
-    SfmComputeVelocities(config_.sfm, sfm_factors_, config_.orca, obstacles_, crowd_, env,
-                         &ped_sfm_[size_t(crowd_.Slot(env, 0))]);
+    SfmComputeVelocities(config_.sfm, sfm_factors_, config_.orca, obstacles_, crowd_, env, sfm_row,
+                         config_.crowd.group_lambda > 0 ? &paths_.group[size_t(rslot)] : nullptr);
   OrcaCommit(config_.orca, obstacles_, crowd_, env, env + 1);
   UpdatePedestrians(*walk_maps_[s.scene], config_.crowd, config_.orca, env, s.rng,
                     planners_[thread], crowd_, paths_);

@@ -181,6 +181,8 @@ class BatchEnv {
   const CrowdState& crowd() const { return crowd_; }
   // Whether the social force model moves crowd slot k (CrowdState::Slot), else ORCA.
   bool ped_uses_sfm(int slot) const { return ped_sfm_[size_t(slot)] != 0; }
+  // Crowd slot k's group (crowd.group_lambda): its leader's index within the env, -1 alone.
+  int ped_group(int slot) const { return paths_.group[size_t(slot)]; }
   const RobotState& robot(int env) const { return robots_[env]; }
   // Centre distance from env's robot to its nearest active pedestrian, seen or not (1e9: none).
   double NearestPedestrianDistance(int env) const;

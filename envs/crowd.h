@@ -54,6 +54,15 @@ struct CrowdConfig {
   // tries this before it gives up on its goal. Both models honour it.
   double step_aside_after_s = 0.0;
   double step_aside_for_s = 1.0;
+  // Groups (envs/groups.h; not in the protocol; 0: off): at spawn the pedestrians are dealt
+  // into groups of 1 + Poisson(group_lambda) (pedsim_simulator's lambda is 1.1), at most
+  // group_max, members placed near their leader. Members share the leader's path and goal.
+  // Under `mix` a group draws one model for all its members.
+  double group_lambda = 0.0;
+  int group_max = 4;
+  // Talking groups: this share of the groups (of two or more) stands in a ring at each goal for
+  // a time drawn in [wait_min_s, wait_max_s], then walks on. wait_share is for those alone.
+  double talk_share = 0.0;
   template <class V>
   void Visit(V& v) {
     v.Field("peds_min", peds_min, Range{0, 62});
@@ -73,6 +82,9 @@ struct CrowdConfig {
     v.Field("wait_max_s", wait_max_s, Range{0.0, 600.0});
     v.Field("step_aside_after_s", step_aside_after_s, Range{0.0, 600.0});
     v.Field("step_aside_for_s", step_aside_for_s, Range{0.0, 600.0});
+    v.Field("group_lambda", group_lambda, Range{0.0, 20.0});
+    v.Field("group_max", group_max, Range{1, 16});
+    v.Field("talk_share", talk_share, Range{0.0, 1.0});
   }
   // crowd.step_aside_after_s in steps of dt (0: off).
   int StepAsideAfterSteps(double dt) const {
@@ -100,6 +112,9 @@ struct PedPaths {
   // often it has stepped aside this episode.
   std::vector<int16_t> aside_steps;
   std::vector<int32_t> asides;
+  // crowd.group_lambda: the leader's index within the env (its own for the leader), -1 alone
+  // (envs/groups.h). A leader's path, waiting and stepping aside are the whole group's.
+  std::vector<int8_t> group;
 };
 
 // Places `num_peds` pedestrians on free cells of `ped_map` that lie in the robot's component of
@@ -111,13 +126,16 @@ void SpawnCrowd(const PlanningMap& robot_map, const PlanningMap& ped_map, const 
                 PedPaths& paths);
 
 // Preferred velocities toward each pedestrian's next path waypoint (turned to its right while it
-// steps aside).
+// steps aside). Members of a group follow their leader's path: in formation where ORCA moves
+// them, straight for the shared waypoint where the social force model does (`use_sfm`: the
+// env's row, slot i uses SFM where use_sfm[i] != 0; nullptr: nobody), and in a ring while the
+// group stands talking.
 void SetPreferredVelocities(const OrcaConfig& orca, int env, CrowdState& state,
-                            const PedPaths& paths);
+                            const PedPaths& paths, const uint8_t* use_sfm = nullptr);
 
 // After ORCA moved the pedestrians: advances path waypoints, counts steps without progress,
-// assigns new goals on arrival or when stuck. `ped_map` is the pedestrians' planning map (see
-// above).
+// assigns new goals on arrival or when stuck (for a group: its leader, by the group's centre).
+// `ped_map` is the pedestrians' planning map (see above).
 void UpdatePedestrians(const PlanningMap& ped_map, const CrowdConfig& crowd, const OrcaConfig& orca,
                        int env, Rng& rng, AStarPlanner& planner, CrowdState& state,
                        PedPaths& paths);

@@ -4,14 +4,13 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "envs/groups.h"
 
 namespace socnav {
-namespace {}  // namespace
-
 SfmFactors SfmPresetFactors(const std::string& preset) {
-  if (preset == "pedsim") return {1.0, 2.1, 10.0, 0.8};
-  if (preset == "lightsfm") return {2.0, 2.1, 10.0, 0.2};
-  if (preset == "pysocialforce") return {1.0, 5.1, 10.0, 0.2};
+  if (preset == "pedsim") return {1.0, 2.1, 10.0, 0.8, 3.0, 2.0, 1.0};
+  if (preset == "lightsfm") return {2.0, 2.1, 10.0, 0.2, 3.0, 2.0, 1.0};
+  if (preset == "pysocialforce") return {1.0, 5.1, 10.0, 0.2, 4.0, 3.0, 1.0};
   throw ConfigError("config: sfm.preset: '" + preset +
                     "' is not one of: pedsim, lightsfm, pysocialforce");
 }
@@ -52,13 +51,36 @@ Vec2 SfmObstacleForce(const SfmFactors& f, Vec2 p, double radius, Vec2 a, Vec2 b
   return {mag * diff.x / dist, mag * diff.y / dist};
 }
 
+Vec2 SfmGroupGazeForce(const SfmFactors& f, Vec2 p, Vec2 v, Vec2 c) {
+  const double speed = std::hypot(v.x, v.y), dx = c.x - p.x, dy = c.y - p.y;
+  const double d = std::hypot(dx, dy);
+  if (speed < 1e-9 || d < 1e-9) return {};
+  const double cosine = std::clamp((v.x * dx + v.y * dy) / (speed * d), -1.0, 1.0);
+  const double alpha = std::max(0.0, std::acos(cosine) - kGroupGazeHalfAngle);
+  return {-f.group_gaze * alpha * v.x, -f.group_gaze * alpha * v.y};
+}
+
+Vec2 SfmGroupCoherenceForce(const SfmFactors& f, Vec2 p, Vec2 c, int size) {
+  const double dx = c.x - p.x, dy = c.y - p.y, d = std::hypot(dx, dy);
+  if (d <= 0.5 * (size - 1) || d < 1e-9) return {};
+  return {f.group_coherence * dx / d, f.group_coherence * dy / d};
+}
+
+Vec2 SfmGroupRepulsionForce(const SfmFactors& f, Vec2 p, double r, Vec2 pk, double rk) {
+  const double dx = p.x - pk.x, dy = p.y - pk.y, d = std::hypot(dx, dy);
+  if (d >= r + rk + kGroupRepulsionGapM || d < 1e-9) return {};
+  return {f.group_repulsion * dx / d, f.group_repulsion * dy / d};
+}
+
 void SfmComputeVelocities(const SfmConfig& config, const SfmFactors& f, const OrcaConfig& orca,
                           const ObstacleSetTable& table, CrowdState& state, int env,
-                          const uint8_t* use_sfm) {
+                          const uint8_t* use_sfm, const int8_t* group) {
   const ObstacleSet* set = table.Get(state.obstacle_set[env]);
   const double dt = orca.dt, vmax = orca.max_speed,
                reach2 = config.neighbor_dist_m * config.neighbor_dist_m;
   const int cap = state.capacity();
+  GroupCentres centres;
+  if (group) ComputeGroupCentres(state, env, group, &centres);
   // Every active agent that is not driven from outside (BatchEnv's robot, slot 0, is external
   // or inactive).
   for (int i = 0; i < cap; ++i) {
@@ -75,6 +97,19 @@ void SfmComputeVelocities(const SfmConfig& config, const SfmFactors& f, const Or
       const Vec2 fs =
           SfmSocialForce(config, f, p, v, {state.px[o], state.py[o]}, {state.vx[o], state.vy[o]});
       force.x += fs.x, force.y += fs.y;
+    }
+    if (group && group[i] >= 0 && centres.size[group[i]] > 1) {
+      const Vec2 c{centres.x[group[i]], centres.y[group[i]]};
+      const Vec2 fg = SfmGroupGazeForce(f, p, v, c);
+      const Vec2 fc = SfmGroupCoherenceForce(f, p, c, centres.size[group[i]]);
+      force.x += fg.x + fc.x, force.y += fg.y + fc.y;
+      for (int j = 0; j < cap; ++j) {
+        const int o = state.Slot(env, j);
+        if (j == i || group[j] != group[i] || !state.active[o]) continue;
+        const Vec2 fr = SfmGroupRepulsionForce(f, p, state.radius[s], {state.px[o], state.py[o]},
+                                               state.radius[o]);
+        force.x += fr.x, force.y += fr.y;
+      }
     }
     // Walls: the segments the obstacle index lists near p (every segment outside the index).
     if (set) {

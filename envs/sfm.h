@@ -25,6 +25,7 @@
 #include "core/config.h"
 #include "envs/obstacles.h"
 #include "envs/orca.h"
+#include "envs/vec2.h"
 
 namespace socnav {
 
@@ -35,6 +36,9 @@ struct SfmConfig {
   //                social 2.1, obstacle sigma 0.2, obstacle factor 10, desired factor 2.
   // pysocialforce: PySocialForce (Y. Gao; pedsim_simulator's social factor): social 5.1,
   //                obstacle sigma 0.2, obstacle factor 10, desired factor 1.
+  // Group forces (gaze / coherence / repulsion, crowd.group_lambda > 0): 3 / 2 / 1 in
+  // pedsim_simulator (the pedsim preset; libpedsim itself has no groups) and lightsfm, 4 / 3 / 1
+  // in PySocialForce.
   std::string preset = "pysocialforce";
   double tau_s = 0.5;
   double lambda = 2.0;
@@ -57,12 +61,23 @@ struct SfmConfig {
 // The preset's factors.
 struct SfmFactors {
   double desired = 1.0, social = 5.1, obstacle = 10.0, obstacle_sigma_m = 0.2;
+  double group_gaze = 4.0, group_coherence = 3.0, group_repulsion = 1.0;
 };
-SfmFactors SfmPresetFactors(const std::string& preset);  // ConfigError for an unknown one
 
-struct Vec2 {
-  double x = 0, y = 0;
-};
+// Moussaïd et al. (2010)'s group terms for a member at p walking with v, of radius r, in a
+// group of `size` whose centre of mass is c:
+//   gaze       f_g = -group_gaze alpha v, alpha the head turn (radians) the member needs to see
+//              c: the angle between v and c - p beyond kGroupGazeHalfAngle (0 walking abreast)
+//   coherence  f_c = group_coherence (c - p) / |c - p| once |c - p| > (size - 1) / 2 m
+//   repulsion  f_r = group_repulsion (p - p_k) / |p - p_k| for each member k nearer than
+//              r + r_k + kGroupRepulsionGapM (the published thresholds are for smaller bodies
+//              than the protocol's 0.5 m pedestrians, so the gap is ours)
+inline constexpr double kGroupGazeHalfAngle = 1.5707963267948966;  // 90 degrees either side
+inline constexpr double kGroupRepulsionGapM = 0.05;
+Vec2 SfmGroupGazeForce(const SfmFactors& f, Vec2 p, Vec2 v, Vec2 c);
+Vec2 SfmGroupCoherenceForce(const SfmFactors& f, Vec2 p, Vec2 c, int size);
+Vec2 SfmGroupRepulsionForce(const SfmFactors& f, Vec2 p, double r, Vec2 pk, double rk);
+SfmFactors SfmPresetFactors(const std::string& preset);  // ConfigError for an unknown one
 
 // The forces of the model, one term at a time (for tests against hand-computed values).
 Vec2 SfmDesiredForce(const SfmConfig& c, const SfmFactors& f, Vec2 v, Vec2 v_pref);
@@ -72,9 +87,10 @@ Vec2 SfmObstacleForce(const SfmFactors& f, Vec2 p, double radius, Vec2 a, Vec2 b
 
 // new_vx/new_vy of the pedestrians of `env` that `use_sfm` selects (slot i: use_sfm[i] != 0;
 // nullptr: all), from the current state; ORCA (OrcaComputeVelocities) computes the others.
-// A move into a blocked cell of the env's obstacle set is dropped.
+// `group` (the env's row of PedPaths::group, envs/groups.h; nullptr: nobody in a group) adds the
+// group forces. A move into a blocked cell of the env's obstacle set is dropped.
 void SfmComputeVelocities(const SfmConfig& config, const SfmFactors& factors,
                           const OrcaConfig& orca, const ObstacleSetTable& table, CrowdState& state,
-                          int env, const uint8_t* use_sfm);
+                          int env, const uint8_t* use_sfm, const int8_t* group = nullptr);
 
 }  // namespace socnav

@@ -2,8 +2,12 @@
 // a standalone crowd run, the same scenario format as an RVO2 test harness would take, for
 // comparing trajectories with RVO2; `--model sfm` moves the agents by the social force model
 // (envs/sfm.h) instead, with the scenario's radius, speeds and time step.
+// An agent may name a group ("group": a whole number >= 0): agents of one group walk together
+// (envs/groups.h) to the goal of its first-listed agent, its leader; a member's own "goal" is
+// optional and unused.
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -12,6 +16,7 @@
 #include "apps/socnav/commands.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "envs/groups.h"
 #include "envs/orca.h"
 #include "envs/sfm.h"
 
@@ -22,6 +27,7 @@ using nlohmann::json;
 
 struct AgentSpec {
   float x, y, goal_x, goal_y;
+  int group = -1;  // the index of its group's leader among the agents; -1 alone
 };
 
 struct Scenario {
@@ -105,12 +111,27 @@ Scenario LoadScenario(const std::string& path) {
 
   const json& agents = r.Member(root, "agents", "");
   if (!agents.is_array()) r.Fail("'agents' must be a list");
+  std::map<int, int> leaders;  // group id -> its first agent
   for (size_t i = 0; i < agents.size(); ++i) {
     const std::string where = "agents[" + std::to_string(i) + "]";
     const Point2f p = r.Point(r.Member(agents[i], "position", where), where + ".position");
-    const Point2f g = r.Point(r.Member(agents[i], "goal", where), where + ".goal");
-    s.agents.push_back({p.x, p.y, g.x, g.y});
+    AgentSpec a{p.x, p.y, 0, 0};
+    if (agents[i].is_object() && agents[i].contains("group")) {
+      const double id = r.NumberAtLeast(agents[i], "group", where, 0.0, false);
+      if (id != std::floor(id) || id > 1e6) r.Fail("'" + where + ".group' must be a whole number");
+      const auto leader = leaders.find(int(id));
+      a.group = leader == leaders.end() ? int(i) : leader->second;
+      leaders.emplace(int(id), int(i));
+    }
+    if (a.group < 0 || a.group == int(i)) {  // a member walks to its leader's goal
+      const Point2f g = r.Point(r.Member(agents[i], "goal", where), where + ".goal");
+      a.goal_x = g.x, a.goal_y = g.y;
+    }
+    s.agents.push_back(a);
   }
+  if (!leaders.empty() && s.agents.size() > size_t(kMaxCrowdSlots))
+    r.Fail("groups take at most " + std::to_string(kMaxCrowdSlots) + " agents, got " +
+           std::to_string(s.agents.size()));
   if (root.contains("obstacles")) {
     const json& obstacles = root["obstacles"];
     if (!obstacles.is_array()) r.Fail("'obstacles' must be a list of polygons");
@@ -150,13 +171,40 @@ int RunCrowd(const std::string& scenario_path, int steps, const std::string& out
   for (int i = 0; i < n; ++i) crowd.SetAgent(c, 0, i, s.agents[i].x, s.agents[i].y);
   OrcaWorkspace workspace(table, crowd, 1);
   const float pref = float(c.pref_speed);
+  std::vector<int8_t> group(size_t(std::max(n, 1)), -1);
+  bool groups = false;
+  for (int i = 0; i < n; ++i) {
+    group[size_t(i)] = int8_t(s.agents[i].group);
+    groups = groups || s.agents[i].group >= 0;
+  }
   std::string csv = "step,agent,x,y,vx,vy\n";
   csv.reserve(csv.size() + size_t(steps) * n * 48);
   char line[160];
   for (int step = 1; step <= steps; ++step) {
-    // Preferred velocity: toward the goal, shortened to pref_speed when longer.
+    GroupCentres centres;
+    if (groups) ComputeGroupCentres(crowd, 0, group.data(), &centres);
+    // Preferred velocity: toward the goal, shortened to pref_speed when longer; ORCA's group
+    // members in formation toward their leader's goal.
     for (int i = 0; i < n; ++i) {
-      float dx = s.agents[i].goal_x - crowd.px[i], dy = s.agents[i].goal_y - crowd.py[i];
+      const AgentSpec& goal = s.agents[group[size_t(i)] < 0 ? i : group[size_t(i)]];
+      if (group[size_t(i)] >= 0 && model != "sfm") {
+        const int l = group[size_t(i)];
+        const Vec2 center{centres.x[l], centres.y[l]};
+        const double gx = goal.goal_x - center.x, gy = goal.goal_y - center.y;
+        const double d = std::hypot(gx, gy);
+        Vec2 v{};
+        if (d > 1e-6) {
+          const Vec2 e{gx / d, gy / d};
+          v = FormationVelocity({crowd.px[i], crowd.py[i]}, center, e,
+                                FormationRank(crowd, 0, group.data(), i, center, e),
+                                centres.size[l], FormationSpacing(crowd.radius[i]),
+                                std::min(double(pref), d / kFormationLookAheadS));
+        }
+        crowd.pref_vx[i] = float(v.x);
+        crowd.pref_vy[i] = float(v.y);
+        continue;
+      }
+      float dx = goal.goal_x - crowd.px[i], dy = goal.goal_y - crowd.py[i];
       const float len_sq = dx * dx + dy * dy;
       if (len_sq > pref * pref) {
         const float inv = 1.0f / std::sqrt(len_sq);
@@ -167,7 +215,8 @@ int RunCrowd(const std::string& scenario_path, int steps, const std::string& out
       crowd.pref_vy[i] = dy;
     }
     if (model == "sfm") {
-      SfmComputeVelocities(sfm, factors, c, table, crowd, 0, nullptr);
+      SfmComputeVelocities(sfm, factors, c, table, crowd, 0, nullptr,
+                           groups ? group.data() : nullptr);
       OrcaCommit(c, table, crowd, 0, 1);
     } else {
       OrcaStep(c, table, crowd, workspace);

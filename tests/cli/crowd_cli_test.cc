@@ -154,5 +154,51 @@ TEST(CrowdCli, SocialForceModelScenario) {
   EXPECT_EQ(bad.status, 2) << bad.output;
 }
 
+// Groups: two agents of one group walk 8 m together to their leader's goal, under both models,
+// while a third agent walks alone the other way; a bad group id is exit 2.
+TEST(CrowdCli, GroupsWalkTogetherToTheirLeadersGoal) {
+  const auto dir = testing::TempDir("crowd_groups");
+  const std::string scenario = WriteScenario(dir, "group.json", R"({
+  "time_step": 0.1, "pref_speed": 0.5,
+  "defaults": {"neighbor_dist": 5, "max_neighbors": 10, "time_horizon": 2,
+               "time_horizon_obst": 2, "radius": 0.3, "max_speed": 0.5},
+  "agents": [{"position": [-4, 0], "goal": [4, 0], "group": 7},
+             {"position": [-5, 1.5], "group": 7},
+             {"position": [4, 3], "goal": [-4, 3]}]
+})");
+  for (const char* model : {"orca", "sfm"}) {
+    const auto out = dir / (std::string(model) + ".csv");
+    const auto r = RunCommand(std::string(SOCNAV_BINARY) + " crowd " + scenario +
+                              " --steps 300 --model " + model + " --out " + out.string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    std::ifstream in(out);
+    std::string line;
+    std::getline(in, line);
+    double x[3] = {0, 0, 0}, y[3] = {0, 0, 0}, widest = 0;
+    while (std::getline(in, line)) {
+      std::istringstream ss(line);
+      char comma;
+      int step, agent;
+      ss >> step >> comma >> agent >> comma >> x[agent] >> comma >> y[agent];
+      if (agent == 1 && step > 20) widest = std::max(widest, std::hypot(x[1] - x[0], y[1] - y[0]));
+    }
+    // Both reached the leader's goal, side by side or close behind.
+    EXPECT_LT(std::hypot(x[0] - 4, y[0]), 1.5) << model;
+    EXPECT_LT(std::hypot(x[1] - 4, y[1]), 1.5) << model;
+    EXPECT_LT(widest, 2.0) << model;  // together all the way
+    EXPECT_LT(x[2], -3.0) << model;   // and the one alone walked its own way
+  }
+  const std::string bad = WriteScenario(dir, "bad.json", R"({
+  "time_step": 0.1, "pref_speed": 0.5,
+  "defaults": {"neighbor_dist": 5, "max_neighbors": 10, "time_horizon": 2,
+               "time_horizon_obst": 2, "radius": 0.3, "max_speed": 0.5},
+  "agents": [{"position": [-4, 0], "goal": [4, 0], "group": 1.5}]
+})");
+  const auto r = RunCommand(std::string(SOCNAV_BINARY) + " crowd " + bad + " --steps 5 --out " +
+                            (dir / "bad.csv").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("group"), std::string::npos) << r.output;
+}
+
 }  // namespace
 }  // namespace socnav

@@ -74,6 +74,16 @@ TEST(EpisodePainter, SocialForcePedestriansCarryAWhiteDot) {
   EXPECT_TRUE(Same(PixelAt(EpisodePainter(v, 4).Frame(0), px(2.5), py(1.0)), colors::kFree));
 }
 
+TEST(EpisodePainter, AGroupsMembersAreJoinedByALine) {
+  EpisodeView v = OneStep();
+  auto px = [&](double x) { return int((x + 0.9) / 0.1 * 4); };
+  auto py = [&](double y) { return int((78 - (y + 0.9) / 0.1) * 4); };
+  // Half-way between the two pedestrians, clear of both discs.
+  EXPECT_FALSE(Same(PixelAt(EpisodePainter(v, 4).Frame(0), px(1.75), py(2.0)), colors::kGroup));
+  v.peds_group = {1, 1};  // the first leads, the second follows it
+  EXPECT_TRUE(Same(PixelAt(EpisodePainter(v, 4).Frame(0), px(1.75), py(2.0)), colors::kGroup));
+}
+
 // global.map_knowledge observed: the robot's belief under the true map, replayed from its poses.
 TEST(EpisodePainter, ObservedRunsGreyOutWhatTheRobotHasNotSeen) {
   EpisodeView v = OneStep();

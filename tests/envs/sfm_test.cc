@@ -93,7 +93,8 @@ WorldConfig SfmWorld(const std::string& model, int threads) {
   return c;
 }
 
-// Every pedestrian of a long run stays on free cells, on all 15 iGibson maps and Willow Garage.
+// Every pedestrian of a long run stays on free cells, on all 15 iGibson maps and Willow Garage
+// (mix: in groups too).
 TEST(Sfm, NoPedestrianEntersAWallCell) {
   ASSERT_FALSE(testing::IgibsonMapsDir().empty()) << "the iGibson maps are not in ../shared";
   std::vector<std::string> maps = {
@@ -104,6 +105,11 @@ TEST(Sfm, NoPedestrianEntersAWallCell) {
   for (const char* model : {"sfm", "mix"}) {
     WorldConfig c = SfmWorld(model, 2);
     c.sfm.preset = std::string(model) == "sfm" ? "pedsim" : "lightsfm";
+    if (std::string(model) == "mix") {  // with groups, talking groups and waiting pedestrians
+      c.crowd.group_lambda = 1.1;
+      c.crowd.talk_share = 0.5;
+      c.crowd.wait_share = 0.33;
+    }
     BatchEnv env(c, int(maps.size()), maps);
     env.Reset();
     int checked = 0;
