@@ -10,7 +10,7 @@ constexpr double kTwoPi = 6.283185307179586;
 
 Vec2 TowardWithin(Vec2 p, Vec2 target, double time_s, double max_speed) {
   Vec2 v{(target.x - p.x) / time_s, (target.y - p.y) / time_s};
-  const double s = std::hypot(v.x, v.y);
+  const double s = std::sqrt(v.x * v.x + v.y * v.y);
   if (s > max_speed) v = {v.x * max_speed / s, v.y * max_speed / s};
   return v;
 }
@@ -61,7 +61,7 @@ int FormationRank(const CrowdState& state, int env, const int8_t* group, int i, 
 Vec2 TalkVelocity(Vec2 p, Vec2 c, int rank, int size, double spacing, double speed) {
   const double r = std::max(0.5 * spacing, size * spacing / kTwoPi);
   double dx = p.x - c.x, dy = p.y - c.y;
-  const double d = std::hypot(dx, dy);
+  const double d = std::sqrt(dx * dx + dy * dy);
   if (d < 1e-3) {  // on the centre: its place by rank
     dx = std::cos(kTwoPi * rank / size), dy = std::sin(kTwoPi * rank / size);
   } else {

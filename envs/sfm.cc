@@ -51,24 +51,34 @@ Vec2 SfmObstacleForce(const SfmFactors& f, Vec2 p, double radius, Vec2 a, Vec2 b
   return {mag * diff.x / dist, mag * diff.y / dist};
 }
 
+namespace {
+// sqrt, not std::hypot: these run per member and step, and hypot's overflow care costs.
+double Norm(double x, double y) { return std::sqrt(x * x + y * y); }
+}  // namespace
+
 Vec2 SfmGroupGazeForce(const SfmFactors& f, Vec2 p, Vec2 v, Vec2 c) {
-  const double speed = std::hypot(v.x, v.y), dx = c.x - p.x, dy = c.y - p.y;
-  const double d = std::hypot(dx, dy);
+  const double dx = c.x - p.x, dy = c.y - p.y, dot = v.x * dx + v.y * dy;
+  // The centre within 90 degrees of the walking direction: in view (the common case).
+  static_assert(kGroupGazeHalfAngle == 1.5707963267948966);
+  if (dot >= 0) return {};
+  const double speed = Norm(v.x, v.y), d = Norm(dx, dy);
   if (speed < 1e-9 || d < 1e-9) return {};
-  const double cosine = std::clamp((v.x * dx + v.y * dy) / (speed * d), -1.0, 1.0);
+  const double cosine = std::clamp(dot / (speed * d), -1.0, 1.0);
   const double alpha = std::max(0.0, std::acos(cosine) - kGroupGazeHalfAngle);
   return {-f.group_gaze * alpha * v.x, -f.group_gaze * alpha * v.y};
 }
 
 Vec2 SfmGroupCoherenceForce(const SfmFactors& f, Vec2 p, Vec2 c, int size) {
-  const double dx = c.x - p.x, dy = c.y - p.y, d = std::hypot(dx, dy);
+  const double dx = c.x - p.x, dy = c.y - p.y, d = Norm(dx, dy);
   if (d <= 0.5 * (size - 1) || d < 1e-9) return {};
   return {f.group_coherence * dx / d, f.group_coherence * dy / d};
 }
 
 Vec2 SfmGroupRepulsionForce(const SfmFactors& f, Vec2 p, double r, Vec2 pk, double rk) {
-  const double dx = p.x - pk.x, dy = p.y - pk.y, d = std::hypot(dx, dy);
-  if (d >= r + rk + kGroupRepulsionGapM || d < 1e-9) return {};
+  const double dx = p.x - pk.x, dy = p.y - pk.y, reach = r + rk + kGroupRepulsionGapM;
+  if (dx * dx + dy * dy >= reach * reach) return {};
+  const double d = Norm(dx, dy);
+  if (d < 1e-9) return {};
   return {f.group_repulsion * dx / d, f.group_repulsion * dy / d};
 }
 

@@ -1,6 +1,7 @@
 // Walking groups (envs/groups.h): the group forces against hand-computed values, the formation,
 // group sizes, and in the batched env: members spawn near their leader, walk together under
-// both models, talking groups stand, runs are deterministic, and bad configs are refused.
+// both models, talking groups stand, and bad configs are refused. Determinism with groups:
+// tests/envs/sfm_test.cc.
 #include "envs/groups.h"
 
 #include <gtest/gtest.h>
@@ -259,35 +260,6 @@ TEST(Groups, TalkingGroupsStandAtTheirGoals) {
   for (const char* model : {"orca", "sfm"}) {
     EXPECT_GE(LongestGroupStand(model, 1.0), 30) << model;  // 6 s drawn; gathering takes some
     EXPECT_LT(LongestGroupStand(model, 0.0), 25) << model;
-  }
-}
-
-std::vector<float> GroupPositions(const std::string& model, int threads, int envs) {
-  WorldConfig c = GroupWorld(model, 1.1, 9);
-  c.env.threads = threads;
-  c.crowd.mode = "mixed";
-  c.crowd.talk_share = 0.5;
-  BatchEnv env(c, envs, {"proc:3:16", "proc:4:18"});
-  env.Reset();
-  for (int t = 0; t < 200; ++t) {
-    for (int e = 0; e < env.num_envs(); ++e)
-      env.actions()[2 * e] = 0.3f, env.actions()[2 * e + 1] = 0.1f;
-    env.Step();
-  }
-  std::vector<float> out;
-  for (int e = 0; e < 2; ++e)
-    for (int i = 0; i < env.crowd().capacity(); ++i) {
-      out.push_back(env.crowd().px[env.crowd().Slot(e, i)]);
-      out.push_back(env.crowd().py[env.crowd().Slot(e, i)]);
-    }
-  return out;
-}
-
-TEST(Groups, DeterministicForAnyThreadCountAndBatchSize) {
-  for (const char* model : {"orca", "sfm", "mix"}) {
-    const auto one = GroupPositions(model, 1, 4);
-    EXPECT_EQ(one, GroupPositions(model, 2, 4)) << model;
-    EXPECT_EQ(one, GroupPositions(model, 2, 7)) << model;
   }
 }
 

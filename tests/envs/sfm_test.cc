@@ -130,8 +130,8 @@ TEST(Sfm, NoPedestrianEntersAWallCell) {
   }
 }
 
-std::vector<float> Positions(const std::string& model, int threads, int envs) {
-  BatchEnv env(SfmWorld(model, threads), envs, {"proc:3:16", "proc:4:18"});
+std::vector<float> Positions(const WorldConfig& c, int envs) {
+  BatchEnv env(c, envs, {"proc:3:16", "proc:4:18"});
   env.Reset();
   for (int t = 0; t < 200; ++t) {
     for (int e = 0; e < env.num_envs(); ++e)
@@ -146,6 +146,9 @@ std::vector<float> Positions(const std::string& model, int threads, int envs) {
     }
   return out;
 }
+std::vector<float> Positions(const std::string& model, int threads, int envs) {
+  return Positions(SfmWorld(model, threads), envs);
+}
 
 TEST(Sfm, DeterministicForAnyThreadCountAndBatchSize) {
   for (const char* model : {"sfm", "mix"}) {
@@ -153,6 +156,23 @@ TEST(Sfm, DeterministicForAnyThreadCountAndBatchSize) {
     EXPECT_EQ(one, Positions(model, 2, 4)) << model;
     EXPECT_EQ(one, Positions(model, 2, 7)) << model;   // env 0 and 1 alike in a larger batch
     EXPECT_NE(one, Positions("orca", 1, 4)) << model;  // and the model does matter
+  }
+}
+
+// Groups (envs/groups.h), talking groups and waiting pedestrians, under each model.
+TEST(Groups, DeterministicForAnyThreadCountAndBatchSize) {
+  for (const char* model : {"orca", "sfm", "mix"}) {
+    const auto with_groups = [&](int threads) {
+      WorldConfig c = SfmWorld(model, threads);
+      c.crowd.group_lambda = 1.1;
+      c.crowd.talk_share = 0.5;
+      c.crowd.wait_share = 0.33;
+      return c;
+    };
+    const auto one = Positions(with_groups(1), 4);
+    EXPECT_EQ(one, Positions(with_groups(2), 4)) << model;
+    EXPECT_EQ(one, Positions(with_groups(2), 7)) << model;
+    EXPECT_NE(one, Positions(model, 1, 4)) << model;  // and the groups do matter
   }
 }
 

@@ -97,6 +97,24 @@ def test_same_seed_same_trajectories_other_seed_differs():
             env.reset(seed=[1, 5, 2, 3])
 
 
+def test_crowd_models_groups_and_waiting_through_overrides():
+    """Issue 30's crowds reach Python as they reach the CLI: each is deterministic for a seed
+    and thread count, and each moves the pedestrians differently from the protocol's ORCA."""
+    people = {"crowd.model": "mix", "crowd.group_lambda": 1.1, "crowd.talk_share": 0.5,
+              "crowd.wait_share": 0.33, "crowd.peds_min": 6, "crowd.peds_max": 8}
+    base = {**SMALL, "crowd.peds_min": 6, "crowd.peds_max": 8}
+    with make(overrides={**base, **people}) as env:
+        a = rollout(env, seed=3, steps=60)
+    with socnav.VectorEnv(num_envs=4, threads=2, overrides={**base, **people}) as env:
+        b = rollout(env, seed=3, steps=60)
+    with make(overrides=base) as env:
+        orca = rollout(env, seed=3, steps=60)
+    assert same(a, b)
+    assert not same(a, orca)
+    with pytest.raises(socnav.ConfigError, match="talk_share is for groups"):
+        socnav.VectorEnv(num_envs=1, overrides={**SMALL, "crowd.talk_share": 0.5})
+
+
 def test_autoreset_boundary_against_disabled_autoreset():
     """final_obs is what the step would have returned without the autoreset, and the next
     observation is the reset episode's first (as reset_mask gives it)."""
