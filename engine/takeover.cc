@@ -47,7 +47,7 @@ void DriveToPoint(const RobotState& robot, double tx, double ty, float* action) 
 
 Takeover::Takeover(const TakeoverConfig& config, int num_envs)
     : config_(config),
-      mode_(ParseTakeoverMode(config.mode, "train.teacher.mode")),
+      mode_(ParseTakeoverMode(config.mode, "train.collect.teacher.mode")),
       slots_(static_cast<size_t>(num_envs)) {}
 
 void Takeover::Anchor(const RobotState& r, Slot& s) {

@@ -1,5 +1,5 @@
 #pragma once
-// The takeover of `socnav train` (train.takeover_steps): a scripted teacher that drives an env
+// The takeover of `socnav train` (train.collect.teacher): a scripted teacher that drives an env
 // slot whose robot has stalled, so the replay holds what getting out of the stall does from the
 // states the deterministic policy cannot leave.
 //   straight  `straight` drives the slot to the end of its episode (it pushes on)
@@ -25,7 +25,7 @@ enum class TakeoverMode { kStraight, kYield, kAside };
 // "straight", "yield" or "aside"; ConfigError naming `key` otherwise.
 TakeoverMode ParseTakeoverMode(const std::string& name, const std::string& key);
 
-// The teacher's settings; as a config section, `train.teacher`.
+// The teacher's settings; as a config section, `train.collect.teacher`.
 struct TakeoverConfig {
   int stall_steps = 0;               // not 0.3 m from where it was in this many steps (0: off)
   std::string mode = "straight";     // straight | yield | aside (see above)

@@ -78,7 +78,8 @@ Vec2 GroupPreferredVelocity(const OrcaConfig& orca, int env, const CrowdState& s
   // The heading: from the group's centre to its waypoint (from the member itself under SFM,
   // whose group forces keep it near the others).
   const Vec2 from = sfm ? p : c;
-  const double dx = paths.wp_x[k] - from.x, dy = paths.wp_y[k] - from.y, d = std::sqrt(dx * dx + dy * dy);
+  const double dx = paths.wp_x[k] - from.x, dy = paths.wp_y[k] - from.y,
+               d = std::sqrt(dx * dx + dy * dy);
   if (d < 1e-6) return {};
   Vec2 e{dx / d, dy / d};
   double speed = pref;

@@ -44,6 +44,9 @@ void UpgradeHeader(YAML::Node& header) {
   MoveKey(header["config"], "bc_weight", "bc", "weight");
   MoveKey(header["config"], "bc_decay_updates", "bc", "decay_updates");
   if (header["config"].IsMap()) MoveRaysSensorKeys(header);
+  // Which transitions count as demonstrations is the collector's (train.collect.demos) now;
+  // the policy never read it.
+  if (header["config"]["bc"].IsMap()) header["config"]["bc"].remove("demos");
   if (header["sensor"]) {
     MoveKey(header["sensor"], "ped_memory_steps", "memory", "steps");
     MoveKey(header["sensor"], "ped_memory_in_slots", "memory", "in_slots");

@@ -13,15 +13,16 @@ Collector::Collector(const TrainConfig& cfg, int num_envs)
     : cfg_(cfg),
       n_(num_envs),
       prioritised_(cfg.replay.sampling == "reward_type"),
-      straight_demos_(cfg.learner.bc.demos == "teachers"),
-      takeover_(cfg.train.teacher, num_envs),
+      straight_demos_(cfg.train.collect.demos == "teachers"),
+      takeover_(cfg.train.collect.teacher, num_envs),
       actions_(size_t(num_envs) * 2),
       kinds_(size_t(num_envs)),
       demos_(size_t(num_envs), 0),
       returns_(size_t(num_envs), 0.0),
       critic_returns_(size_t(num_envs), 0.0) {
-  mean_rows_ = int(std::lround(cfg.train.mean_action_fraction * n_));
-  straight_rows_ = std::min(n_ - mean_rows_, int(std::lround(cfg.train.straight_fraction * n_)));
+  mean_rows_ = int(std::lround(cfg.train.collect.mean_action_fraction * n_));
+  straight_rows_ =
+      std::min(n_ - mean_rows_, int(std::lround(cfg.train.collect.straight_fraction * n_)));
   sampled_ = n_ - mean_rows_ - straight_rows_;
 }
 
@@ -42,10 +43,10 @@ void Collector::ChooseActions(BatchEnv& env, int64_t env_steps, SacPolicy& polic
       std::lock_guard<std::mutex> pk(policy_mu);
       policy.Act(CurrentObs(env), n_, false, actions_.data(), mean_rows_);
     }
-    if (cfg_.train.epsilon_random > 0) {
+    if (cfg_.train.collect.epsilon_random > 0) {
       Rng rng(cfg_.train.seed, uint64_t(env_steps), 0xe95);
       for (int e = 0; e < sampled_; ++e)
-        if (rng.Uniform() < cfg_.train.epsilon_random) {
+        if (rng.Uniform() < cfg_.train.collect.epsilon_random) {
           actions_[2 * size_t(e)] = float(rng.Uniform(-1, 1));
           actions_[2 * size_t(e) + 1] = float(rng.Uniform(-1, 1));
         }
@@ -67,7 +68,7 @@ void Collector::ChooseActions(BatchEnv& env, int64_t env_steps, SacPolicy& polic
 
 const float* Collector::StoredRewards(const BatchEnv& env) {
   const float* rw = env.rewards();
-  if (cfg_.train.teacher.stall_steps <= 0) return rw;
+  if (cfg_.train.collect.teacher.stall_steps <= 0) return rw;
   const uint8_t* term = env.terminated();
   const uint8_t* trunc = env.truncated();
   const float* stored = rw;
@@ -76,12 +77,12 @@ const float* Collector::StoredRewards(const BatchEnv& env) {
     const bool taken =
         takeover_.Observe(e, env.robot(e), env.NearestPedestrianDistance(e), term[e] || trunc[e],
                           !warm_, [&env, e] { return YieldSceneOf(env, e); });
-    if (taken && cfg_.train.takeover_penalty != 0) {
+    if (taken && cfg_.train.collect.takeover_penalty != 0) {
       if (stored == rw) {
         penalised_.assign(rw, rw + n_);
         stored = penalised_.data();
       }
-      penalised_[size_t(e)] += float(cfg_.train.takeover_penalty);
+      penalised_[size_t(e)] += float(cfg_.train.collect.takeover_penalty);
     }
   }
   return stored;

@@ -2,12 +2,12 @@
 // The collection side of a training run: who acts in each env slot and how, and what of each
 // step goes into the replay.
 //
-// Slot roles (after warm-up): [0, sampled) sample the policy (with train.epsilon_random),
+// Slot roles (after warm-up): [0, sampled) sample the policy (with train.collect.epsilon_random),
 // [sampled, n - mean_rows) follow `straight`, the last mean_rows act with the policy's mean
 // action, and a stalled mean-action slot is driven by the takeover teacher (engine/takeover.h)
 // until it hands back. During warm-up every slot acts uniformly at random. The steps a teacher
-// drove are marked as demonstrations (learner.bc.demos), and the step a teacher takes a slot over
-// carries train.takeover_penalty in the stored reward.
+// drove are marked as demonstrations (train.collect.demos), and the step a teacher takes a slot
+// over carries train.collect.takeover_penalty in the stored reward.
 #include <cstdint>
 #include <mutex>
 #include <vector>

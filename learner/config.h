@@ -40,14 +40,11 @@ struct BcConfig {
   // 0: `weight` for the whole run. N: the weight falls linearly from `weight` at update 0 to 0
   // at update N and stays off after (cloning for a fast start, then SAC alone).
   int64_t decay_updates = 0;
-  // Which transitions the collector marks as demonstrations: `takeovers` (the steps a takeover
-  // teacher drove, train.teacher) or `teachers` (those and the train.straight_fraction slots).
-  std::string demos = "takeovers";
   template <class V>
   void Visit(V& v) {
     v.Field("weight", weight, Range{0.0, 1e6});
     v.Field("decay_updates", decay_updates, Range{0, 1e12});
-    v.Field("demos", demos, OneOf{{"takeovers", "teachers"}});
+    v.Moved("demos", "train.collect.demos");  // the collector marks them
   }
 };
 

@@ -288,9 +288,10 @@ void Trainer::LogIfDue() {
   stats_.interval.WriteTo(j);
   if (collector_->mean_rows() > 0) stats_.mean.WriteTo(j, "mean_action_");
   if (collector_->straight_rows() > 0) stats_.straight.WriteTo(j, "straight_");
-  if (cfg_.train.teacher.stall_steps > 0) {
+  if (cfg_.train.collect.teacher.stall_steps > 0) {
     j["takeovers"] = collector_->takeover().takeovers();
-    if (cfg_.train.teacher.mode != "straight") j["yields"] = collector_->takeover().yields();
+    if (cfg_.train.collect.teacher.mode != "straight")
+      j["yields"] = collector_->takeover().yields();
   }
   losses.WriteTo(j, cfg_.learner.bc.weight > 0);
   j["alpha"] = alpha;

@@ -40,15 +40,19 @@ TrainConfig ResolveTrainConfig(const TrainConfig& input, const std::string& conf
                       ") need " + std::to_string(used) + " threads, more than train.threads (" +
                       std::to_string(c.train.threads) + ")");
   CheckWorldConfig(c);
-  if (c.train.mean_action_fraction + c.train.straight_fraction > 1.0)
-    throw ConfigError("config: train.mean_action_fraction + train.straight_fraction is above 1");
-  ParseTakeoverMode(c.train.teacher.mode, "train.teacher.mode");
-  const bool takeover_demos = c.train.teacher.stall_steps > 0 && c.train.mean_action_fraction > 0;
-  const bool straight_demos = c.learner.bc.demos == "teachers" && c.train.straight_fraction > 0;
+  if (c.train.collect.mean_action_fraction + c.train.collect.straight_fraction > 1.0)
+    throw ConfigError(
+        "config: train.collect.mean_action_fraction + train.collect.straight_fraction is above 1");
+  ParseTakeoverMode(c.train.collect.teacher.mode, "train.collect.teacher.mode");
+  const bool takeover_demos =
+      c.train.collect.teacher.stall_steps > 0 && c.train.collect.mean_action_fraction > 0;
+  const bool straight_demos =
+      c.train.collect.demos == "teachers" && c.train.collect.straight_fraction > 0;
   if (c.learner.bc.weight > 0 && !takeover_demos && !straight_demos)
     throw ConfigError(
-        "config: learner.bc.weight needs demonstrations: train.teacher.stall_steps with "
-        "train.mean_action_fraction, or learner.bc.demos=teachers with train.straight_fraction");
+        "config: learner.bc.weight needs demonstrations: train.collect.teacher.stall_steps with "
+        "train.collect.mean_action_fraction, or train.collect.demos=teachers with "
+        "train.collect.straight_fraction");
   // Values configured once, elsewhere: the rays encoder sees what the sensor sees, and the
   // replay's "near a pedestrian" is the reward's avoidance radius.
   c.learner.rays.fov_deg = c.sensor.fov_deg;

@@ -17,13 +17,11 @@
 
 namespace socnav {
 
-struct TrainLoopConfig {
-  std::string name;  // run folder name under runs/; "" = the config file's stem
-  int num_envs = 32;
-  double updates_per_step = 0.02;  // SAC updates per collected env transition
-  int64_t warmup_steps = 10000;    // uniform random actions, and no update before the replay
-                                   // holds this many transitions
-  double epsilon_random = 0.0;     // after warm-up: a uniform random action with this probability
+// How the collector acts beyond sampling the policy, and what it marks for cloning: the
+// teaching options, read by the Collector (learner/collector.h) alone. All off by default; none
+// is in the protocol.
+struct CollectConfig {
+  double epsilon_random = 0.0;  // after warm-up: a uniform random action with this probability
   // After warm-up, this fraction of the env slots (the last ones) act with the policy's mean
   // action, as validation and `socnav eval` do, and skip epsilon_random: the replay then holds
   // the states the deterministic policy gets into (a stall it cannot leave, a stand-off), which
@@ -40,11 +38,32 @@ struct TrainLoopConfig {
   // Added to the reward of the transition on which a teacher takes a slot over (0: none): with
   // it the teacher's rescue does not make stalling look free to the critic.
   double takeover_penalty = 0.0;
-  int64_t log_interval = 10000;  // env steps between metrics.jsonl lines
-  int policy_sync_updates = 20;  // updates between weight copies into the collection policy
-  int64_t budget_steps = 0;      // stop at this many env steps in total (0: no limit)
-  double budget_minutes = 0;     // stop after this much wall-clock time this session (0: none)
-  uint64_t seed = 0;             // random actions
+  // Which transitions are marked as demonstrations for learner.bc (cloning): `takeovers` (the
+  // steps the teacher drove) or `teachers` (those and the straight_fraction slots).
+  std::string demos = "takeovers";
+  template <class V>
+  void Visit(V& v) {
+    v.Field("epsilon_random", epsilon_random, Range{0.0, 1.0});
+    v.Field("mean_action_fraction", mean_action_fraction, Range{0.0, 1.0});
+    v.Field("straight_fraction", straight_fraction, Range{0.0, 1.0});
+    v.Field("teacher", teacher);
+    v.Field("takeover_penalty", takeover_penalty, Range{-1000.0, 1000.0});
+    v.Field("demos", demos, OneOf{{"takeovers", "teachers"}});
+  }
+};
+
+struct TrainLoopConfig {
+  std::string name;  // run folder name under runs/; "" = the config file's stem
+  int num_envs = 32;
+  double updates_per_step = 0.02;  // SAC updates per collected env transition
+  int64_t warmup_steps = 10000;    // uniform random actions, and no update before the replay
+                                   // holds this many transitions
+  CollectConfig collect;           // beyond sampling the policy: read by the Collector alone
+  int64_t log_interval = 10000;    // env steps between metrics.jsonl lines
+  int policy_sync_updates = 20;    // updates between weight copies into the collection policy
+  int64_t budget_steps = 0;        // stop at this many env steps in total (0: no limit)
+  double budget_minutes = 0;       // stop after this much wall-clock time this session (0: none)
+  uint64_t seed = 0;               // random actions
   // The thread budget (0: every core), shared by need: unless set explicitly, env.threads and
   // learner.torch_threads both get all of it, and each side sleeps while it waits for the other.
   int threads = 0;
@@ -60,17 +79,17 @@ struct TrainLoopConfig {
     v.Field("num_envs", num_envs, Range{1, 4096});
     v.Field("updates_per_step", updates_per_step, Range{0.0, 100.0});
     v.Field("warmup_steps", warmup_steps, Range{0, 1e12});
-    v.Field("epsilon_random", epsilon_random, Range{0.0, 1.0});
-    v.Field("mean_action_fraction", mean_action_fraction, Range{0.0, 1.0});
-    v.Field("straight_fraction", straight_fraction, Range{0.0, 1.0});
-    v.Field("teacher", teacher);
-    v.Moved("takeover_steps", "train.teacher.stall_steps");
-    v.Moved("takeover", "train.teacher.mode");
+    v.Field("collect", collect);
+    // Where the collection options lived before train.collect.
+    for (const char* k : {"epsilon_random", "mean_action_fraction", "straight_fraction", "teacher",
+                          "takeover_penalty"})
+      v.Moved(k, std::string("train.collect.") + k);
+    v.Moved("takeover_steps", "train.collect.teacher.stall_steps");
+    v.Moved("takeover", "train.collect.teacher.mode");
     for (const char* k : {"yield_radius_m", "yield_back_m", "yield_clear_m", "yield_max_steps",
                           "yield_aside_clear_m"})
-      v.Moved(k, std::string("train.teacher.") + k);
-    v.Field("takeover_penalty", takeover_penalty, Range{-1000.0, 1000.0});
-    v.Moved("bc_demos", "learner.bc.demos");
+      v.Moved(k, std::string("train.collect.teacher.") + k);
+    v.Moved("bc_demos", "train.collect.demos");
     v.Field("log_interval", log_interval, Range{1, 1e12});
     v.Field("policy_sync_updates", policy_sync_updates, Range{1, 1e9});
     v.Field("budget_steps", budget_steps, Range{0, 1e15});

@@ -34,7 +34,8 @@ train:
   num_envs: 32
   updates_per_step: 0.02   # ~40 updates/s beside ~2,000 env steps/s on this machine
   warmup_steps: 10000
-  epsilon_random: 0.0
+  collect:
+    epsilon_random: 0.0
   log_interval: 20000
   policy_sync_updates: 20
   budget_steps: 0

@@ -20,12 +20,13 @@ learner:
   alpha_lr: 1.0e-4
   bc:
     weight: 1.0
-    demos: teachers
 train:
   budget_minutes: 60
-  mean_action_fraction: 0.25
-  straight_fraction: 0.5
-  teacher:
-    stall_steps: 50
-    mode: yield
-  takeover_penalty: -10
+  collect:
+    mean_action_fraction: 0.25
+    straight_fraction: 0.5
+    teacher:
+      stall_steps: 50
+      mode: yield
+    takeover_penalty: -10
+    demos: teachers

@@ -40,6 +40,16 @@ def interval(values):
     return statistics.mean(values), half
 
 
+def write_tables(results, lines, table):
+    """RESULTS/table.md and table.json, each written atomically; the table to stdout."""
+    for name, text in (("table.md", "\n".join(lines) + "\n"),
+                       ("table.json", json.dumps(table, indent=1, sort_keys=True) + "\n")):
+        with open(os.path.join(results, name + ".tmp"), "w") as f:
+            f.write(text)
+        os.replace(os.path.join(results, name + ".tmp"), os.path.join(results, name))
+    print("\n".join(lines))
+
+
 def main(results):
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     groups = {}
@@ -80,12 +90,7 @@ def main(results):
                                          cell(e["orca_sr"]), cell(e["sfm_sr"]), cell(e["diff_sr"]),
                                          cell(e["orca_uncoop_sr"]), cell(e["sfm_uncoop_sr"]),
                                          cell(e["sfm_coop_sr"]), cell(e["sfm_co"]), cell(e["sfm_to"])]) + " |")
-    for name, text in (("table.md", "\n".join(lines) + "\n"),
-                       ("table.json", json.dumps(table, indent=1, sort_keys=True) + "\n")):
-        with open(os.path.join(results, name + ".tmp"), "w") as f:
-            f.write(text)
-        os.replace(os.path.join(results, name + ".tmp"), os.path.join(results, name))
-    print("\n".join(lines))
+    write_tables(results, lines, table)
 
 
 if __name__ == "__main__":

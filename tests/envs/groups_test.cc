@@ -115,7 +115,7 @@ TEST(GroupSize, OnePlusPoissonCappedByTheMaximumAndThePedestriansLeft) {
     sum += size;
     ++seen[size];
   }
-  EXPECT_NEAR(sum / n, 2.1, 0.05);                    // 1 + lambda
+  EXPECT_NEAR(sum / n, 2.1, 0.05);                         // 1 + lambda
   EXPECT_NEAR(double(seen[1]) / n, std::exp(-1.1), 0.01);  // P(Poisson = 0)
   for (int k = 0; k < 200; ++k) {
     EXPECT_LE(DrawGroupSize(rng, 3.0, 4, 100), 4);
@@ -192,8 +192,8 @@ GroupWalk Walk(const std::string& model, double lambda, const std::string& map) 
         y0(crowd.py.begin(), crowd.py.begin() + 7);
     StandStill(env);
     for (int i = 1; i <= 6; ++i)
-      w.walked_m += std::hypot(crowd.px[size_t(i)] - x0[size_t(i)],
-                               crowd.py[size_t(i)] - y0[size_t(i)]) / 6;
+      w.walked_m +=
+          std::hypot(crowd.px[size_t(i)] - x0[size_t(i)], crowd.py[size_t(i)] - y0[size_t(i)]) / 6;
     std::map<int, std::pair<double, double>> sum;
     std::map<int, int> count;
     for (int i = 1; i <= 6; ++i) {

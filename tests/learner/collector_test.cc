@@ -18,8 +18,8 @@ TrainConfig CollectConfig() {
   TrainConfig c = ResolveTrainConfig(
       LoadConfig<TrainConfig>(
           "", {"learner.encoder=vector", "learner.hidden=[16]", "train.warmup_steps=100",
-               "train.mean_action_fraction=0.25", "train.straight_fraction=0.25",
-               "learner.bc.demos=teachers", "episode.max_steps=60", "env.threads=1"}),
+               "train.collect.mean_action_fraction=0.25", "train.collect.straight_fraction=0.25",
+               "train.collect.demos=teachers", "episode.max_steps=60", "env.threads=1"}),
       "");
   return c;
 }

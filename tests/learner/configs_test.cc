@@ -74,9 +74,14 @@ TEST(Configs, HeldOutLayoutsStayOutOfTrainingAndValidation) {
 
 TEST(Configs, AMovedKeyNamesItsNewPlace) {
   for (const auto& [old_key, new_key] :
-       {std::pair{"train.takeover_steps=50", "train.teacher.stall_steps"},
-        std::pair{"train.takeover=yield", "train.teacher.mode"},
-        std::pair{"train.yield_back_m=1", "train.teacher.yield_back_m"}}) {
+       {std::pair{"train.takeover_steps=50", "train.collect.teacher.stall_steps"},
+        std::pair{"train.takeover=yield", "train.collect.teacher.mode"},
+        std::pair{"train.yield_back_m=1", "train.collect.teacher.yield_back_m"},
+        std::pair{"train.teacher.mode=yield", "train.collect.teacher"},
+        std::pair{"train.epsilon_random=0.1", "train.collect.epsilon_random"},
+        std::pair{"train.straight_fraction=0.1", "train.collect.straight_fraction"},
+        std::pair{"train.takeover_penalty=-1", "train.collect.takeover_penalty"},
+        std::pair{"learner.bc.demos=teachers", "train.collect.demos"}}) {
     try {
       LoadConfig<TrainConfig>("", {old_key});
       ADD_FAILURE() << old_key << " was accepted";
@@ -84,8 +89,10 @@ TEST(Configs, AMovedKeyNamesItsNewPlace) {
       EXPECT_NE(std::string(e.what()).find(new_key), std::string::npos) << e.what();
     }
   }
-  EXPECT_EQ(LoadConfig<TrainConfig>("", {"train.teacher.mode=aside"}).train.teacher.mode, "aside");
-  EXPECT_THROW(LoadConfig<TrainConfig>("", {"train.teacher.mode=push"}), ConfigError);
+  EXPECT_EQ(
+      LoadConfig<TrainConfig>("", {"train.collect.teacher.mode=aside"}).train.collect.teacher.mode,
+      "aside");
+  EXPECT_THROW(LoadConfig<TrainConfig>("", {"train.collect.teacher.mode=push"}), ConfigError);
 }
 
 // A value is configured once: the rays encoder follows the sensor, the replay's "near" follows

@@ -50,6 +50,17 @@ TEST(CheckpointKeys, AnOldHeaderIsReadUnderTheNewNames) {
   EXPECT_GT(learner.counters().at("env_steps"), 0);
 }
 
+// Written by 0d546cb, whose learner.bc section still held `demos` (now train.collect.demos):
+// the header's key is dropped on reading, and the learner resumes from it.
+TEST(CheckpointKeys, AHeaderWithTheCollectorsDemosKeyStillLoads) {
+  const fs::path old = OldCheckpoint().parent_path() / "bc-demos-0d546cb.ckpt";
+  const auto policy = SacPolicy::FromCheckpoint(old);
+  EXPECT_EQ(policy->config().bc.weight, 1.0);
+  SacLearner learner(policy->config(), policy->spec());
+  learner.Load(old);
+  EXPECT_EQ(learner.counters().at("env_steps"), 1000);
+}
+
 TEST(CheckpointKeys, OldKeysInAConfigNameTheirNewPlace) {
   const auto refusal = [](const std::string& override_) -> std::string {
     YAML::Node root(YAML::NodeType::Map);
@@ -64,7 +75,8 @@ TEST(CheckpointKeys, OldKeysInAConfigNameTheirNewPlace) {
   EXPECT_NE(refusal("learner.bc_weight=1").find("use 'learner.bc.weight'"), std::string::npos);
   EXPECT_NE(refusal("learner.bc_decay_updates=5").find("use 'learner.bc.decay_updates'"),
             std::string::npos);
-  EXPECT_NE(refusal("train.bc_demos=teachers").find("use 'learner.bc.demos'"), std::string::npos);
+  EXPECT_NE(refusal("train.bc_demos=teachers").find("use 'train.collect.demos'"),
+            std::string::npos);
   EXPECT_NE(refusal("sensor.ped_memory_steps=50").find("use 'sensor.memory.steps'"),
             std::string::npos);
   EXPECT_EQ(refusal("sensor.memory.steps=50"), "");

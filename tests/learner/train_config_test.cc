@@ -94,10 +94,11 @@ TEST(TrainConfigTest, PresetsLoad) {
   TrainConfig memory = LoadConfig<TrainConfig>(dir / "rrl_memory.yaml");
   TrainConfig rrl = LoadConfig<TrainConfig>(
       dir / "rrl.yaml",
-      {"train.mean_action_fraction=0.25", "train.straight_fraction=0.5", "learner.actor_lr=1e-4",
-       "learner.critic_lr=1e-4", "learner.alpha_lr=1e-4", "train.teacher.stall_steps=50",
-       "train.teacher.mode=yield", "train.takeover_penalty=-10", "learner.bc.weight=1",
-       "learner.bc.demos=teachers", "sensor.memory.steps=50", "train.budget_minutes=60"});
+      {"train.collect.mean_action_fraction=0.25", "train.collect.straight_fraction=0.5",
+       "learner.actor_lr=1e-4", "learner.critic_lr=1e-4", "learner.alpha_lr=1e-4",
+       "train.collect.teacher.stall_steps=50", "train.collect.teacher.mode=yield",
+       "train.collect.takeover_penalty=-10", "learner.bc.weight=1", "train.collect.demos=teachers",
+       "sensor.memory.steps=50", "train.budget_minutes=60"});
   EXPECT_EQ(ConfigToYaml(memory), ConfigToYaml(rrl));
   // rrl_memory_tuned is rrl_memory with the sweep's best values and a budget in env steps.
   TrainConfig tuned = LoadConfig<TrainConfig>(dir / "rrl_memory_tuned.yaml");

@@ -82,8 +82,8 @@ TEST_F(TrainTest, ShortRunWritesConfigMetricsAndCheckpoints) {
 TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   const fs::path dir = socnav::testing::TempDir("train_slots");
   TrainConfig cfg = SmallConfig();
-  cfg.train.mean_action_fraction = 0.5;
-  cfg.train.straight_fraction = 0.25;
+  cfg.train.collect.mean_action_fraction = 0.5;
+  cfg.train.collect.straight_fraction = 0.25;
   TrainOptions options;
   options.out_dir = dir;
   options.budget_steps = 800;
@@ -103,7 +103,7 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   fs::remove_all(dir);
   // A robot that never moves (max speed 0) stalls in every mean-action episode after 20 steps:
   // 2 mean slots, 60-step episodes, 150 steps each after the 200 warm-up steps.
-  cfg.train.teacher.stall_steps = 20;
+  cfg.train.collect.teacher.stall_steps = 20;
   cfg.robot.max_speed_mps = 0.0;
   RunTraining(cfg, options);
   const auto lines = ReadMetrics(dir);
@@ -115,9 +115,9 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   // The yielding teacher with every pedestrian counted near: every stall yields, none goes to
   // `straight`; the still robot cannot back off, so each yield ends at its 20-step limit and the
   // slot stalls again 20 steps later.
-  cfg.train.teacher.mode = "yield";
-  cfg.train.teacher.yield_radius_m = 100.0;
-  cfg.train.teacher.yield_max_steps = 20;
+  cfg.train.collect.teacher.mode = "yield";
+  cfg.train.collect.teacher.yield_radius_m = 100.0;
+  cfg.train.collect.teacher.yield_max_steps = 20;
   cfg.crowd.peds_min = 1;
   RunTraining(cfg, options);
   const auto yl = ReadMetrics(dir);
@@ -126,13 +126,13 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
   fs::remove_all(dir);
   // train.takeover_penalty lands on the transitions where the teacher takes over, in the replay
   // (read back from the checkpoint), and nowhere else: no reward of the env is below -20.
-  cfg.train.teacher.mode = "straight";
+  cfg.train.collect.teacher.mode = "straight";
   cfg.checkpoint.replay = true;
   // The steps the teacher drove are the replay's demonstrations (flag bit 4); the penalised
   // step is the policy's own. With learner.bc.demos=teachers the straight slot's steps are too.
   int64_t takeover_demos = 0;
   for (double penalty : {0.0, -100.0}) {
-    cfg.train.takeover_penalty = penalty;
+    cfg.train.collect.takeover_penalty = penalty;
     cfg.learner.bc.weight = penalty != 0 ? 1.0 : 0.0;
     RunTraining(cfg, options);
     const auto metrics = ReadMetrics(dir);
@@ -156,7 +156,7 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
     takeover_demos = demos;
     fs::remove_all(dir);
   }
-  cfg.learner.bc.demos = "teachers";
+  cfg.train.collect.demos = "teachers";
   RunTraining(cfg, options);
   {
     const std::vector<uint8_t> flags =
@@ -166,20 +166,20 @@ TEST(TrainSlotsTest, MeanAndStraightSlotsAreCountedApart) {
     EXPECT_GE(demos, takeover_demos + 140);
     fs::remove_all(dir);
   }
-  cfg.learner.bc.demos = "takeovers";
+  cfg.train.collect.demos = "takeovers";
   cfg.checkpoint.replay = false;
-  cfg.train.takeover_penalty = 0;
+  cfg.train.collect.takeover_penalty = 0;
   // Cloning with no teacher to clone is refused.
-  cfg.train.teacher.stall_steps = 0;
+  cfg.train.collect.teacher.stall_steps = 0;
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
-  cfg.train.teacher.stall_steps = 20;
+  cfg.train.collect.teacher.stall_steps = 20;
   cfg.learner.bc.weight = 0;
-  cfg.train.teacher.mode = "push";
+  cfg.train.collect.teacher.mode = "push";
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
-  cfg.train.teacher.mode = "straight";
+  cfg.train.collect.teacher.mode = "straight";
   cfg.robot.max_speed_mps = 0.5;
-  cfg.train.teacher.stall_steps = 0;
-  cfg.train.straight_fraction = 0.75;
+  cfg.train.collect.teacher.stall_steps = 0;
+  cfg.train.collect.straight_fraction = 0.75;
   EXPECT_THROW(ResolveTrainConfig(cfg, ""), ConfigError);
 }
 

@@ -14,8 +14,8 @@ sweep:
     train.num_envs: 8
     train.warmup_steps: 500
     train.log_interval: 1000
-    train.straight_fraction: 0.5
-    learner.bc.demos: teachers
+    train.collect.straight_fraction: 0.5
+    train.collect.demos: teachers
     learner.bc.weight: 1
     checkpoint.interval_steps: 1000
     validation.interval_steps: 1000

@@ -63,7 +63,7 @@ learner:
   log_std_min: -20
   log_std_max: 2
   freeze_encoder: false
-  bc: {weight: 1, decay_updates: 0, demos: teachers}
+  bc: {weight: 1, decay_updates: 0}
   rays: {count: 45}
 replay: {capacity: 1000000, sampling: uniform, priority_collision: 4, priority_near_ped: 3.5, priority_other: 2.5,
   final_capacity: 0, seed: 300}
@@ -72,12 +72,13 @@ train:
   num_envs: 32
   updates_per_step: 0.05
   warmup_steps: 10000
-  epsilon_random: 0
-  mean_action_fraction: 0.25
-  straight_fraction: 0.5
-  teacher: {stall_steps: 50, mode: yield, yield_radius_m: 1.3, yield_back_m: 0.8, yield_clear_m: 1.5,
-    yield_max_steps: 40, yield_aside_clear_m: 1.1}
-  takeover_penalty: -10
+  collect:
+    epsilon_random: 0
+    mean_action_fraction: 0.25
+    straight_fraction: 0.5
+    teacher: {stall_steps: 50, mode: yield, yield_radius_m: 1.3, yield_back_m: 0.8, yield_clear_m: 1.5, yield_max_steps: 40, yield_aside_clear_m: 1.1}
+    takeover_penalty: -10
+    demos: teachers
   log_interval: 20000
   policy_sync_updates: 20
   budget_steps: 1300000
