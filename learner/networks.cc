@@ -211,7 +211,7 @@ void HardCopy(const nn::Module& from, nn::Module& to) {
 void Polyak(const nn::Module& from, nn::Module& to, double tau) {
   torch::NoGradGuard guard;
   auto src = from.parameters(), dst = to.parameters();
-  for (size_t i = 0; i < src.size(); ++i) dst[i].mul_(1.0 - tau).add_(src[i], tau);
+  for (size_t i = 0; i < src.size(); ++i) PolyakTensor(src[i], dst[i], tau);
 }
 
 }  // namespace socnav

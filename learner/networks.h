@@ -108,8 +108,11 @@ struct CriticImpl : torch::nn::Module {
 TORCH_MODULE(Critic);
 
 // Target networks: a copy of every parameter and buffer, and the Polyak average
-// to = (1 - tau) to + tau from.
+// to = (1 - tau) to + tau from, of a whole module or of one tensor (the sharded step's).
 void HardCopy(const torch::nn::Module& from, torch::nn::Module& to);
 void Polyak(const torch::nn::Module& from, torch::nn::Module& to, double tau);
+inline void PolyakTensor(const torch::Tensor& from, torch::Tensor& to, double tau) {
+  to.mul_(1.0 - tau).add_(from, tau);
+}
 
 }  // namespace socnav

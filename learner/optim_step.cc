@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "learner/networks.h"
 #include "learner/tensor_util.h"
 
 namespace socnav {
@@ -36,23 +37,24 @@ ShardedAdamStep::ShardedAdamStep(torch::optim::Adam* opt, std::vector<Tensor> pa
   mine_ = DealBySize(sizes, shards);
   mine_polyak_ = DealBySize(polyak_sizes, shards);
   state_.assign(params_.size(), nullptr);
+  // The optimiser's state keys: a parameter's TensorImpl address, which Module::load keeps.
+  for (const auto& p : params_) keys_.push_back(c10::guts::to_string(p.unsafeGetTensorImpl()));
 }
 
 // Adam::step creates a parameter's state on its first step; that insertion into the
 // optimiser's map is done here, on one thread, before the threads step. The pointers are looked
-// up again every step: Load replaces the optimiser's states.
+// up again every step (the keys are not): Load replaces the optimiser's states.
 void ShardedAdamStep::EnsureState() {
   auto& states = opt_->state();
   for (size_t i = 0; i < params_.size(); ++i) {
     const Tensor& p = params_[i];
-    const std::string key = c10::guts::to_string(p.unsafeGetTensorImpl());
-    auto it = states.find(key);
+    auto it = states.find(keys_[i]);
     if (it == states.end()) {
       auto st = std::make_unique<torch::optim::AdamParamState>();
       st->step(0);
       st->exp_avg(torch::zeros_like(p, torch::MemoryFormat::Preserve));
       st->exp_avg_sq(torch::zeros_like(p, torch::MemoryFormat::Preserve));
-      it = states.emplace(key, std::move(st)).first;
+      it = states.emplace(keys_[i], std::move(st)).first;
     }
     state_[i] = static_cast<torch::optim::AdamParamState*>(it->second.get());
   }
@@ -92,7 +94,7 @@ void ShardedAdamStep::StepAndAverage(int shard, double tau) {
   }
   for (int i : mine_polyak_[size_t(shard)]) {
     auto& [from, to] = polyak_[size_t(i)];
-    to.mul_(1.0 - tau).add_(from, tau);
+    PolyakTensor(from, to, tau);
   }
 }
 

@@ -9,6 +9,7 @@
 // of the target networks.
 #include <torch/torch.h>
 
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -40,6 +41,7 @@ class ShardedAdamStep {
   std::vector<std::pair<torch::Tensor, torch::Tensor>> polyak_;
   std::vector<std::vector<int>> mine_, mine_polyak_;  // per thread: its indices
   std::vector<torch::optim::AdamParamState*> state_;  // per parameter, once it exists
+  std::vector<std::string> keys_;                     // per parameter: its key in opt_->state()
 };
 
 // Indices of `sizes` dealt to `k` bins, largest first into the lightest bin.

@@ -188,7 +188,13 @@ struct ReplayBuffer::Store {
 int64_t ReplayBuffer::RequiredBytes(const ReplayConfig& config, const ObsSpec& spec, int num_envs,
                                     const RaysConfig* rays) {
   const int64_t features =
-      rays && spec.map_cells > 0 ? int64_t(RayFeatures(*rays, spec.map_cells).size()) * 4 : 0;
+      rays && spec.map_cells > 0 ? int64_t(RayFeatures(*rays, spec.map_cells).size()) : 0;
+  return BytesFor(config, spec, num_envs, features);
+}
+
+int64_t ReplayBuffer::BytesFor(const ReplayConfig& config, const ObsSpec& spec, int num_envs,
+                               int64_t ray_features) {
+  const int64_t features = 4 * ray_features;
   return RowsOf(config, num_envs) * (ObsBytes(spec) + features + kRowExtraBytes) +
          FinalsOf(config, num_envs) * (ObsBytes(spec) + features + kFinalExtraBytes);
 }
@@ -212,17 +218,14 @@ ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int 
                       " is below the number of envs (" + std::to_string(num_envs) + ")");
   if (spec.map_cells < 0 || spec.vector_size < 1) throw ConfigError("replay: bad observation spec");
   if (rays && spec.map_cells == 0) throw ConfigError("replay: ray features need ego maps");
-  if (rays) {
-    rays_config_ = *rays;
-    rays_ = std::make_unique<RayFeatures>(*rays, spec.map_cells);
-  }
+  if (rays) rays_ = std::make_unique<RayFeatures>(*rays, spec.map_cells);
   rows_ = RowsOf(config, num_envs);
   if (rows_ >= std::numeric_limits<int32_t>::max())
     throw ConfigError("replay.capacity: at most 2,000,000,000 transitions");
   finals_ = FinalsOf(config, num_envs);
   local_bytes_ = LocalBytes(spec);
   ped_bytes_ = PedBytes(spec);
-  const int64_t need = RequiredBytes(config, spec, num_envs, rays);
+  const int64_t need = BytesFor(config, spec, num_envs, ray_features());
   const int64_t avail = AvailableBytes();
   if (avail >= 0 && need > avail) {
     const int64_t per = ObsBytes(spec) + 4 * ray_features() + kRowExtraBytes;
@@ -265,8 +268,7 @@ ReplayBuffer::ReplayBuffer(const ReplayConfig& config, const ObsSpec& spec, int 
 ReplayBuffer::~ReplayBuffer() = default;
 
 std::string ReplayBuffer::Describe() const {
-  const RaysConfig* rays = rays_ ? &rays_config_ : nullptr;
-  const int64_t bytes = RequiredBytes(config_, spec_, num_envs_, rays);
+  const int64_t bytes = BytesFor(config_, spec_, num_envs_, ray_features());
   std::ostringstream s;
   s << "replay: " << config_.capacity << " transitions x "
     << (ObsBytes(spec_) + 4 * ray_features() + kRowExtraBytes)

@@ -137,13 +137,15 @@ class ReplayBuffer {
   void Unlink(int64_t row);
   void Link(int64_t row, int kind);
 
+  // RequiredBytes from the number of ray features each observation keeps (0: none).
+  static int64_t BytesFor(const ReplayConfig& config, const ObsSpec& spec, int num_envs,
+                          int64_t ray_features);
   ReplayConfig config_;
   ObsSpec spec_;
   int num_envs_ = 0;
   int64_t rows_ = 0, finals_ = 0;
   int64_t local_bytes_ = 0, ped_bytes_ = 0;  // packed bytes per observation
-  RaysConfig rays_config_;
-  std::unique_ptr<RayFeatures> rays_;  // null: no ray features kept
+  std::unique_ptr<RayFeatures> rays_;        // null: no ray features kept
   std::unique_ptr<Store> s_;
   std::vector<int64_t> pending_row_;  // per env: the row of its current observation
   std::vector<uint64_t> pending_serial_;
