@@ -138,17 +138,21 @@ TEST(EvalCli, TrajectoriesAndRenderEpisode) {
   EXPECT_NE(bad.output.find("no such episode"), std::string::npos) << bad.output;
 }
 
-// A bad crowd model, SFM preset or relaxation time: one line and exit 2 (issue 30).
+// A bad crowd model, SFM preset, relaxation time or group setting: one line and exit 2 (issue
+// 30).
 TEST(EvalCli, BadCrowdModelConfigExitsTwo) {
   const fs::path dir = testing::TempDir("eval_cli_sfm_bad");
-  for (const char* bad : {"crowd.model=boids", "sfm.preset=helbing", "sfm.tau_s=-0.5"}) {
+  for (const char* bad : {"crowd.model=boids", "sfm.preset=helbing", "sfm.tau_s=-0.5",
+                          "crowd.group_lambda=-1", "crowd.group_max=0", "crowd.talk_share=0.5"}) {
     const auto r = RunCommand(Small(dir / "x", 1) + " --local straight " + bad);
     EXPECT_EQ(r.status, 2) << bad << ": " << r.output;
     EXPECT_NE(r.output.find(std::string(bad).substr(0, std::string(bad).find('='))),
               std::string::npos)
         << r.output;
   }
-  const auto ok = RunCommand(Small(dir / "ok", 1) + " --local straight crowd.model=mix --quiet");
+  const auto ok = RunCommand(Small(dir / "ok", 1) +
+                             " --local straight crowd.model=mix crowd.group_lambda=1.1"
+                             " crowd.talk_share=0.5 --quiet");
   EXPECT_EQ(ok.status, 0) << ok.output;
 }
 
