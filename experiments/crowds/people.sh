@@ -22,10 +22,18 @@ for r in straight-ppp:straight:ppp dwa-ppp:dwa:ppp straight:straight:none dwa:dw
   IFS=: read -r name local global <<<"$r"
   rows+=("table1_people|$name|$local|$global")
 done
-for s in 0 1 2; do
-  rows+=("table1_people|close-s$s-ppp|sac:$gen/close-s$s.ckpt|ppp")
-  [ -e "$mine/people-s$s.ckpt" ] && rows+=("table1_people|people-s$s-ppp|sac:$mine/people-s$s.ckpt|ppp")
+# Our presets, every committed seed: general_close's three of issue 28 and, as a twin for the
+# pairing, a fourth kept here (its ORCA and SFM rows are evaluated here too).
+seeds() { for p in "$@"; do [ -e "$p" ] && basename "$p" .ckpt | sed 's/.*-s//'; done; }
+people_seeds=$(seeds "$mine"/people-s*.ckpt)
+close_policies=$(ls "$gen"/close-s*.ckpt "$mine"/close-s*.ckpt 2>/dev/null)
+for p in "$mine"/close-s*.ckpt; do
+  [ -e "$p" ] || continue
+  s=$(basename "$p" .ckpt)
+  rows+=("table1|$s-ppp|sac:$p|ppp" "table1_sfm|$s-ppp|sac:$p|ppp")
 done
+for p in $close_policies; do rows+=("table1_people|$(basename "$p" .ckpt)-ppp|sac:$p|ppp"); done
+for s in $people_seeds; do rows+=("table1_people|people-s$s-ppp|sac:$mine/people-s$s.ckpt|ppp"); done
 # Table I's rows as Table I ran them (experiments/table1/README.md).
 for s in 0 1 2; do
   rows+=("table1_people|memory-ppp-s$s|sac:$t1/memory-s$s.ckpt|ppp")
@@ -36,13 +44,11 @@ for s in 0 1 2; do
 done
 # The same crowd moved by ORCA, and the people preset on Table I's protocol crowd.
 rows+=("table1_people_orca|straight-ppp|straight|ppp" "table1_people_orca|dwa-ppp|dwa|ppp")
-for s in 0 1 2; do
-  rows+=("table1_people_orca|close-s$s-ppp|sac:$gen/close-s$s.ckpt|ppp")
-  if [ -e "$mine/people-s$s.ckpt" ]; then
-    rows+=("table1_people_orca|people-s$s-ppp|sac:$mine/people-s$s.ckpt|ppp")
-    rows+=("table1|people-s$s-ppp|sac:$mine/people-s$s.ckpt|ppp")
-    rows+=("table1_sfm|people-s$s-ppp|sac:$mine/people-s$s.ckpt|ppp")
-  fi
+for p in $close_policies; do rows+=("table1_people_orca|$(basename "$p" .ckpt)-ppp|sac:$p|ppp"); done
+for s in $people_seeds; do
+  rows+=("table1_people_orca|people-s$s-ppp|sac:$mine/people-s$s.ckpt|ppp")
+  rows+=("table1|people-s$s-ppp|sac:$mine/people-s$s.ckpt|ppp")
+  rows+=("table1_sfm|people-s$s-ppp|sac:$mine/people-s$s.ckpt|ppp")
 done
 
 eval_one() {  # split row local global

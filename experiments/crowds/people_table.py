@@ -34,8 +34,9 @@ def figures(path):
 
 
 def baseline_dirs(row, results):
-    """Where the ORCA and plain-SFM figures of a row live."""
-    if row.startswith("people-"):
+    """Where the ORCA and plain-SFM figures of a row live: evaluated here (our presets trained
+    for this table), else the committed Table I / robustness summaries."""
+    if os.path.exists(os.path.join(results, "table1", row, "summary.json")):
         return os.path.join(results, "table1", row), os.path.join(results, "table1_sfm", row)
     orca = ("experiments/results/general/eval/table1/" if row.startswith("close-")
             else "experiments/results/table1/eval/") + row
@@ -82,7 +83,7 @@ def main(results):
              "(`table1_sfm.yaml`). People: social-force pedestrians in groups of 1 + Poisson(1.1), "
              "half the groups talking 2–8 s at each goal, a third of those alone waiting there "
              "(`table1_people.yaml`); people (ORCA): the same crowd moved by ORCA "
-             "(`table1_people_orca.yaml`). Learned rows: mean ± 95 % t-interval over 3 training "
+             "(`table1_people_orca.yaml`). Learned rows: mean ± 95 % t-interval over their training "
              "seeds; people − ORCA paired by seed. SR, CO, TO in %.", "",
              "| planner | seeds | ORCA SR | SFM SR | people SR | people − ORCA | people UnCoOp | "
              "people CO | people TO | people (ORCA) SR |",
@@ -94,17 +95,16 @@ def main(results):
                                          cell(e["people_to"]), cell(e["people_orca_sr"])]) + " |")
     # Trained among such crowds against trained on ORCA's, paired by seed on the same episodes.
     if "people-ppp" in families and "close-ppp" in families:
-        lines += ["", "Paired by seed, `general_people` − `general_close` (both + PPP):", "",
+        lines += ["", "Paired by seed, `general_people` − `general_close` (both + PPP; the seeds both have):", "",
                   "| crowd | SR difference |", "|---|---|"]
         diffs = {}
         for split, name in (("orca", "ORCA"), ("sfm", "SFM"), ("people", "people"),
                             ("people_orca", "people (ORCA)")):
             pairs = []
-            for s in range(3):
-                a = families["people-ppp"].get(f"people-s{s}-ppp", {}).get(split)
-                b = families["close-ppp"].get(f"close-s{s}-ppp", {}).get(split)
-                if a and b:
-                    pairs.append(a["sr"] - b["sr"])
+            for row, figs in families["people-ppp"].items():
+                twin = families["close-ppp"].get(row.replace("people-", "close-"), {}).get(split)
+                if figs[split] and twin:
+                    pairs.append(figs[split]["sr"] - twin["sr"])
             diffs[split] = interval(pairs)
             lines.append(f"| {name} | {cell(diffs[split])} |")
         table["people-minus-close"] = diffs
