@@ -88,8 +88,7 @@ Vec2 GroupPreferredVelocity(const OrcaConfig& orca, int env, const CrowdState& s
     const double v = std::min(speed, d / orca.dt);
     return {e.x * v, e.y * v};
   }
-  return FormationVelocity(p, c, e, FormationRank(state, env, group, i, c, e), size, spacing,
-                           speed);
+  return MemberFormationVelocity(state, env, group, centres, i, e, speed);
 }
 
 }  // namespace

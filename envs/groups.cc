@@ -58,6 +58,15 @@ int FormationRank(const CrowdState& state, int env, const int8_t* group, int i, 
   return rank;
 }
 
+Vec2 MemberFormationVelocity(const CrowdState& state, int env, const int8_t* group,
+                             const GroupCentres& centres, int i, Vec2 e, double speed) {
+  const int s = state.Slot(env, i), l = group[i];
+  const Vec2 c{centres.x[l], centres.y[l]};
+  return FormationVelocity({state.px[s], state.py[s]}, c, e,
+                           FormationRank(state, env, group, i, c, e), centres.size[l],
+                           FormationSpacing(state.radius[s]), speed);
+}
+
 Vec2 TalkVelocity(Vec2 p, Vec2 c, int rank, int size, double spacing, double speed) {
   const double r = std::max(0.5 * spacing, size * spacing / kTwoPi);
   double dx = p.x - c.x, dy = p.y - c.y;

@@ -50,6 +50,11 @@ Vec2 FormationVelocity(Vec2 p, Vec2 c, Vec2 e, int rank, int size, double spacin
 // walking direction e (ties by index), so that nobody crosses the others to reach its place.
 int FormationRank(const CrowdState& state, int env, const int8_t* group, int i, Vec2 c, Vec2 e);
 
+// FormationVelocity for pedestrian i of `env` in its group's formation (its centre, size, the
+// member's rank and spacing from the state), the group walking along e at `speed`.
+Vec2 MemberFormationVelocity(const CrowdState& state, int env, const int8_t* group,
+                             const GroupCentres& centres, int i, Vec2 e, double speed);
+
 // A standing (talking) group: toward the member's place on a ring round the centre c, with room
 // for `size` members `spacing` apart, at most half `speed`.
 Vec2 TalkVelocity(Vec2 p, Vec2 c, int rank, int size, double spacing, double speed);

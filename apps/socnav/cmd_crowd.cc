@@ -193,13 +193,9 @@ int RunCrowd(const std::string& scenario_path, int steps, const std::string& out
         const double gx = goal.goal_x - center.x, gy = goal.goal_y - center.y;
         const double d = std::hypot(gx, gy);
         Vec2 v{};
-        if (d > 1e-6) {
-          const Vec2 e{gx / d, gy / d};
-          v = FormationVelocity({crowd.px[i], crowd.py[i]}, center, e,
-                                FormationRank(crowd, 0, group.data(), i, center, e),
-                                centres.size[l], FormationSpacing(crowd.radius[i]),
-                                std::min(double(pref), d / kFormationLookAheadS));
-        }
+        if (d > 1e-6)
+          v = MemberFormationVelocity(crowd, 0, group.data(), centres, i, {gx / d, gy / d},
+                                      std::min(double(pref), d / kFormationLookAheadS));
         crowd.pref_vx[i] = float(v.x);
         crowd.pref_vy[i] = float(v.y);
         continue;
