@@ -62,6 +62,9 @@ struct Replanner::Impl {
     uint64_t retry_serial = 0;  // ... of this episode (a later episode is not held back)
     bool discovery = false;     // a newly seen wall on the path triggered the request
     CostGrid belief;            // map_knowledge observed: the env's belief costs at the request
+    // The map req.map points at, held until the next request: an unlimited scene's slot may
+    // start an episode on a new layout while this one is still being planned on.
+    std::shared_ptr<const PlanningMap> map;
     Clock::time_point enqueued;
   };
 
@@ -159,6 +162,7 @@ struct Replanner::Impl {
       return false;
     GlobalPlanRequest& req = s.req;
     SnapshotRequest(env, e, &req);
+    s.map = env.shared_map_of(e);
     const bool discovery = env.path_blocked(e);
     if (!discovery &&
         (req.num_peds == 0 || !ReplanTriggered(config, env.waypoints(e), env.num_waypoints(e),
@@ -220,7 +224,7 @@ Replanner::Replanner(const GlobalPlannerConfig& config, const BatchEnv& env)
     // Every scene's buffers now: allocating them later, in a worker, page-faults and flushes
     // TLBs under the running env step.
     for (int scene = 0; scene < int(env.scene_names().size()); ++scene)
-      m.planners.back()->Warm(env.map(scene));
+      if (!env.scene_is_unlimited(scene)) m.planners.back()->Warm(env.map(scene));
   }
   for (int t = 0; t < config.threads; ++t) m.workers.emplace_back([&m, t] { m.Work(t); });
 }

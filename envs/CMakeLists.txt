@@ -19,6 +19,7 @@ add_library(socnav_envs
   sfm.cc
   groups.cc
   map_belief.cc
+  layout_prefetch.cc
   batch_env.cc
   observation.cc
 )

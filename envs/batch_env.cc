@@ -9,6 +9,7 @@
 #include <functional>
 
 #include "core/error.h"
+#include "envs/generators.h"
 #include "envs/map_loaders.h"
 #include "envs/scenes.h"
 
@@ -73,44 +74,67 @@ BatchEnv::BatchEnv(const WorldConfig& config, int num_envs, const std::vector<st
 
 BatchEnv::~BatchEnv() = default;
 
+SceneWorld BatchEnv::BuildWorld(const std::string& spec, bool per_episode) const {
+  const float reach = OrcaObstacleReach(config_.orca);
+  AStarPlanner probe(ParseConnectivity(config_.planner.connectivity));
+  OccupancyGrid grid = LoadMap(spec, ResolveMapsDir(config_.maps.dir));
+  SceneWorld world;
+  world.name = spec;
+  world.walk =
+      std::make_shared<PlanningMap>(BuildPlanningMap(grid, config_.crowd.path_inflation_m));
+  auto map = std::make_shared<PlanningMap>(
+      BuildPlanningMap(std::move(grid), config_.maps.inflation_radius_m));
+  map->per_episode = per_episode;
+  // Fail here, with the map's name, rather than inside the parallel step. (A slot's own layout
+  // is checked by its episode's sampling, at reset: ResetEnv.)
+  if (!per_episode)
+    SampleEpisode(*map, config_.episode, config_.planner, config_.env.seed, 0, &probe);
+  auto obstacles = std::make_shared<ObstacleSet>(config_.orca.wall_segments
+                                                     ? BuildObstacleSetFromGrid(map->grid, reach)
+                                                     : BuildObstacleSet({}, reach));
+  if (!config_.orca.wall_segments && config_.orca.revert_into_walls) {
+    // Keep the blocked mask for the revert rule even when ORCA sees no segments.
+    ObstacleSet with_grid = BuildObstacleSetFromGrid(map->grid, reach);
+    obstacles->grid_width = with_grid.grid_width;
+    obstacles->grid_height = with_grid.grid_height;
+    obstacles->grid_res = with_grid.grid_res;
+    obstacles->grid_x0 = with_grid.grid_x0;
+    obstacles->grid_y0 = with_grid.grid_y0;
+    obstacles->blocked = std::move(with_grid.blocked);
+  }
+  world.map = std::move(map);
+  world.obstacles = std::move(obstacles);
+  return world;
+}
+
 void BatchEnv::Init(const std::vector<std::string>& maps) {
   if (maps.empty())
     throw ConfigError("BatchEnv: the scene list '" + config_.env.scenes + "' split '" +
                       config_.env.split + "' is empty");
-  const auto maps_dir = ResolveMapsDir(config_.maps.dir);
-  const float reach = OrcaObstacleReach(config_.orca);
-  const Connectivity conn = ParseConnectivity(config_.planner.connectivity);
-  AStarPlanner probe(conn);
+  bool unlimited = false;
   for (const auto& spec : maps) {
-    OccupancyGrid grid = LoadMap(spec, maps_dir);
-    walk_maps_.push_back(
-        std::make_unique<PlanningMap>(BuildPlanningMap(grid, config_.crowd.path_inflation_m)));
-    auto map = std::make_unique<PlanningMap>(
-        BuildPlanningMap(std::move(grid), config_.maps.inflation_radius_m));
-    // Fail here, with the map's name, rather than inside the parallel step.
-    SampleEpisode(*map, config_.episode, config_.planner, config_.env.seed, 0, &probe);
-    auto obstacles = std::make_shared<ObstacleSet>(config_.orca.wall_segments
-                                                       ? BuildObstacleSetFromGrid(map->grid, reach)
-                                                       : BuildObstacleSet({}, reach));
-    if (!config_.orca.wall_segments && config_.orca.revert_into_walls) {
-      // Keep the blocked mask for the revert rule even when ORCA sees no segments.
-      ObstacleSet with_grid = BuildObstacleSetFromGrid(map->grid, reach);
-      obstacles->grid_width = with_grid.grid_width;
-      obstacles->grid_height = with_grid.grid_height;
-      obstacles->grid_res = with_grid.grid_res;
-      obstacles->grid_x0 = with_grid.grid_x0;
-      obstacles->grid_y0 = with_grid.grid_y0;
-      obstacles->blocked = std::move(with_grid.blocked);
+    if (IsUnlimitedGeneratorSpec(spec)) {
+      // Its layouts are built per episode; one now checks the entry and sizes ORCA's scratch.
+      ExpandGeneratorRange(spec);
+      obstacles_.Add(BuildWorld(UnlimitedLayoutSpec(spec, config_.env.seed, 0), true).obstacles);
+      scenes_.push_back(SceneWorld{spec, nullptr, nullptr, nullptr});
+      unlimited = true;
+    } else {
+      scenes_.push_back(BuildWorld(spec, false));
+      obstacles_.Add(scenes_.back().obstacles);
     }
-    obstacles_.Add(obstacles);
     scene_names_.push_back(spec);
-    maps_.push_back(std::move(map));
+  }
+  if (unlimited) {
+    for (int e = 0; e < num_envs_; ++e) obstacles_.Add(nullptr);
+    prefetch_ = std::make_unique<LayoutPrefetcher>(
+        num_envs_, [this](const std::string& spec) { return BuildWorld(spec, true); });
   }
   sensor_ = std::make_unique<Sensor>(config_.sensor);
   threads_ = config_.env.threads > 0 ? config_.env.threads : omp_get_max_threads();
   threads_ = std::max(1, std::min(threads_, num_envs_));
   workspace_ = std::make_unique<OrcaWorkspace>(obstacles_, crowd_, threads_);
-  planners_.assign(threads_, AStarPlanner(conn));
+  planners_.assign(threads_, AStarPlanner(ParseConnectivity(config_.planner.connectivity)));
   if (config_.global.observed()) {
     beliefs_.resize(size_t(num_envs_));
     ray_stops_.resize(size_t(num_envs_) * sensor_->num_rays());
@@ -148,7 +172,7 @@ EpisodeKey BatchEnv::ScheduledKey(int env) const {
   key.seed = config_.env.seed;
   key.index = (uint64_t(env) << 32) | slots_[env].episode;
   Rng rng(key.seed, key.index, kScheduleStream);
-  const int scenes = int(maps_.size());
+  const int scenes = int(scenes_.size());
   if (config_.env.scene_schedule == "slot") {
     key.scene = env % scenes;
   } else if (scene_cdf_.empty()) {
@@ -162,6 +186,45 @@ EpisodeKey BatchEnv::ScheduledKey(int env) const {
   const std::string& mode = config_.crowd.mode;
   key.cooperative = mode == "coop" || (mode == "mixed" && rng.Below(2) == 0);
   return key;
+}
+
+const PlanningMap& BatchEnv::map(int scene) const {
+  if (scene_is_unlimited(scene))
+    throw ConfigError("BatchEnv: scene " + scene_names_[size_t(scene)] +
+                      " has a new layout every episode; read map_of(env)");
+  return *scenes_[size_t(scene)].map;
+}
+
+SceneWorld BatchEnv::WorldFor(int env, const EpisodeKey& key) {
+  if (!scene_is_unlimited(key.scene)) return scenes_[size_t(key.scene)];
+  return prefetch_->Take(env,
+                         UnlimitedLayoutSpec(scene_names_[size_t(key.scene)], key.seed, key.index));
+}
+
+EpisodeSpec BatchEnv::SampleOn(const EpisodeKey& key, SceneWorld* world,
+                               AStarPlanner* planner) const {
+  // A generated layout the sampler rejects (no start-goal pair far enough apart) gives way to
+  // the next seeds', so training never stops on one unlucky draw.
+  constexpr int kAttempts = 8;
+  for (int attempt = 1;; ++attempt) {
+    try {
+      return SampleEpisode(*world->map, config_.episode, config_.planner, key.seed, key.index,
+                           planner);
+    } catch (const InputError&) {
+      if (!world->map->per_episode || attempt == kAttempts) throw;
+      GeneratorSpec next = ParseGeneratorSpec(world->name);
+      ++next.seed;
+      *world = BuildWorld(GeneratorSpecName(next), true);
+    }
+  }
+}
+
+void BatchEnv::PrefetchNext(int env) {
+  if (!prefetch_ || !auto_reset_) return;  // evaluation hands out its own keys
+  const EpisodeKey next = ScheduledKey(env);
+  if (scene_is_unlimited(next.scene))
+    prefetch_->Request(
+        env, UnlimitedLayoutSpec(scene_names_[size_t(next.scene)], next.seed, next.index));
 }
 
 void BatchEnv::set_peds_max(int peds_max) {
@@ -201,17 +264,17 @@ void BatchEnv::Reset() {
 }
 
 void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
-  if (key.scene < 0 || key.scene >= int(maps_.size()))
+  if (key.scene < 0 || key.scene >= int(scenes_.size()))
     throw ConfigError("BatchEnv: scene index " + std::to_string(key.scene) + " out of range");
   if (key.num_peds < 0 || key.num_peds >= capacity_)
     throw ConfigError("BatchEnv: " + std::to_string(key.num_peds) +
                       " pedestrians exceed the capacity of " + std::to_string(capacity_ - 1) +
                       " (raise crowd.peds_max)");
   Slot& s = slots_[env];
-  const PlanningMap& map = *maps_[key.scene];
+  s.world = WorldFor(env, key);
   AStarPlanner& planner = planners_[std::min(omp_get_thread_num(), threads_ - 1)];
-  const EpisodeSpec spec =
-      SampleEpisode(map, config_.episode, config_.planner, key.seed, key.index, &planner);
+  const EpisodeSpec spec = SampleOn(key, &s.world, &planner);
+  const PlanningMap& map = *s.world.map;
   ++s.episode;
   s.serial = (s.episode << 20) | uint64_t(env);
   s.key = key;
@@ -228,8 +291,12 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   robots_[env].y = spec.start_y;
   robots_[env].yaw = spec.start_yaw;
   crowd_.obstacle_set[env] = key.scene;
-  SpawnCrowd(map, *walk_maps_[key.scene], config_.crowd, config_.orca, env, key.num_peds,
-             key.cooperative, spec.start_x, spec.start_y, s.rng, planner, crowd_, paths_);
+  if (scene_is_unlimited(key.scene)) {
+    crowd_.obstacle_set[env] = int(scenes_.size()) + env;
+    obstacles_.Replace(crowd_.obstacle_set[env], s.world.obstacles);
+  }
+  SpawnCrowd(map, *s.world.walk, config_.crowd, config_.orca, env, key.num_peds, key.cooperative,
+             spec.start_x, spec.start_y, s.rng, planner, crowd_, paths_);
   // Who moves each pedestrian; `mix` draws from a stream of its own, so the crowd's stream (and
   // with it every ORCA episode) stays what it is.
   // A group's members take their leader's model (a lower slot, so drawn already).
@@ -243,7 +310,7 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   s.record = EpisodeRecord{};
   s.record.cooperative = key.cooperative;
   s.record.num_peds = key.num_peds;
-  s.record.scene = scene_names_[key.scene];
+  s.record.scene = s.world.name;
   s.record.seed = key.seed;
   s.record.index = key.index;
   s.record.env = env;
@@ -264,6 +331,7 @@ void BatchEnv::ResetEnv(int env, const EpisodeKey& key) {
   }
   Observe(env);
   if (observed()) PlanOnBelief(env, std::min(omp_get_thread_num(), threads_ - 1));
+  PrefetchNext(env);
 }
 
 void BatchEnv::PlanOnBelief(int env, int thread) {
@@ -429,7 +497,7 @@ void BatchEnv::StepEnv(int env, int thread) {
   terminated_[env] = truncated_[env] = info_[env] = ended_now_[env] = 0;
   rewards_[env] = 0;
   if (done_[env]) return;
-  const PlanningMap& map = *maps_[s.scene];
+  const PlanningMap& map = *s.world.map;
   RobotState& robot = robots_[env];
   const double px0 = robot.x, py0 = robot.y, yaw0 = robot.yaw;
   uint8_t info = 0;
@@ -462,8 +530,8 @@ void BatchEnv::StepEnv(int env, int thread) {
     SfmComputeVelocities(config_.sfm, sfm_factors_, config_.orca, obstacles_, crowd_, env, sfm_row,
                          config_.crowd.group_lambda > 0 ? &paths_.group[size_t(rslot)] : nullptr);
   OrcaCommit(config_.orca, obstacles_, crowd_, env, env + 1);
-  UpdatePedestrians(*walk_maps_[s.scene], config_.crowd, config_.orca, env, s.rng,
-                    planners_[thread], crowd_, paths_);
+  UpdatePedestrians(*s.world.walk, config_.crowd, config_.orca, env, s.rng, planners_[thread],
+                    crowd_, paths_);
 
   if (BrokenState(env)) {
     // A NaN state is our bug or a bad config: count it, flag it, and end the episode as a

@@ -27,6 +27,7 @@
 #include "envs/crowd.h"
 #include "envs/episode.h"
 #include "envs/global_planner.h"
+#include "envs/layout_prefetch.h"
 #include "envs/map_belief.h"
 #include "envs/orca.h"
 #include "envs/rewards.h"
@@ -192,8 +193,17 @@ class BatchEnv {
   float final_nearest_visible_m(int env) const { return final_nearest_visible_[env]; }
   // That pedestrian's index into crowd() (CrowdState::Slot(env, i)); -1 when there is none.
   int NearestPedestrian(int env) const;
-  const PlanningMap& map_of(int env) const { return *maps_[slots_[env].scene]; }
-  const PlanningMap& map(int scene) const { return *maps_[scene]; }
+  const PlanningMap& map_of(int env) const { return *slots_[env].world.map; }
+  // The same map, shared: a replan in flight holds it, as an unlimited scene's slot may be on
+  // another layout by the time the plan is done.
+  std::shared_ptr<const PlanningMap> shared_map_of(int env) const { return slots_[env].world.map; }
+  // A fixed scene's map; ConfigError for an unlimited entry (gen:<kind>:*), which has a layout
+  // per episode (map_of its env's).
+  const PlanningMap& map(int scene) const;
+  bool scene_is_unlimited(int scene) const { return !scenes_[size_t(scene)].map; }
+  // Unlimited scenes: layouts built ahead by the background thread, and on the spot at reset.
+  int64_t layouts_prefetched() const { return prefetch_ ? prefetch_->prefetched() : 0; }
+  int64_t layouts_built_at_reset() const { return prefetch_ ? prefetch_->built_on_take() : 0; }
   const EpisodeRecord& record(int env) const { return slots_[env].record; }
   // The remaining waypoints of env (next first) and the goal.
   int num_waypoints(int env) const { return slots_[env].wp_count - slots_[env].wp_next; }
@@ -226,6 +236,7 @@ class BatchEnv {
  private:
   struct Slot {
     int scene = 0;
+    SceneWorld world;      // the scene's (a fixed scene's shared world, or the slot's own layout)
     uint64_t episode = 0;  // episodes started in this slot
     uint64_t serial = 0;   // unique over the batch: slot-major counter
     EpisodeKey key;
@@ -240,6 +251,16 @@ class BatchEnv {
     SocialTally social;
   };
   void Init(const std::vector<std::string>& maps);
+  // The planning maps and obstacles of one map (a spec LoadMap accepts), checked by sampling an
+  // episode on it; InputError naming the map otherwise. `per_episode`: a slot's own layout.
+  SceneWorld BuildWorld(const std::string& spec, bool per_episode) const;
+  // The episode `key` on *world; a slot's own layout that the sampler rejects is replaced by
+  // the next seed's (up to 8 tries).
+  EpisodeSpec SampleOn(const EpisodeKey& key, SceneWorld* world, AStarPlanner* planner) const;
+  // The world the episode `key` runs on.
+  SceneWorld WorldFor(int env, const EpisodeKey& key);
+  // Auto reset: starts building the layout of env's next episode when its scene is unlimited.
+  void PrefetchNext(int env);
   void StepEnv(int env, int thread);
   void EndEpisode(int env);
   void Observe(int env);
@@ -260,10 +281,11 @@ class BatchEnv {
   bool auto_reset_ = true;
   std::vector<std::string> scene_names_;
   std::vector<double> scene_cdf_;  // cumulative scene weights; empty: uniform
-  std::vector<std::unique_ptr<PlanningMap>> maps_;
-  std::vector<std::unique_ptr<PlanningMap>>
-      walk_maps_;  // pedestrians' planning maps (crowd.path_inflation_m)
+  // One per scene; an unlimited scene's is empty but for its name (gen:<kind>:*).
+  std::vector<SceneWorld> scenes_;
+  // Sets 0 .. scenes-1 are the scenes'; scenes + env is env's own layout (unlimited scenes).
   ObstacleSetTable obstacles_;
+  std::unique_ptr<LayoutPrefetcher> prefetch_;  // only with an unlimited scene
   std::unique_ptr<Sensor> sensor_;
   CrowdState crowd_;
   PedPaths paths_;

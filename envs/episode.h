@@ -25,6 +25,9 @@ struct PlanningMap {
   std::vector<int32_t> component_cells;
   CostGrid cost;  // 1 on inflated-free cells, inf elsewhere
   double inflation_radius_m = 0;
+  // An env slot's own layout (an unlimited scene's), replaced at the next reset: a global
+  // planner keeps no buffers for it (engine/replanner.h holds it alive while it plans).
+  bool per_episode = false;
 };
 PlanningMap BuildPlanningMap(OccupancyGrid grid, double inflation_radius_m);
 

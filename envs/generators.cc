@@ -270,16 +270,40 @@ OccupancyGrid GenerateLayout(const GeneratorSpec& spec) {
   else
     throw InputError("gen:" + spec.kind, std::string("unknown generator; ") + kUsage);
   KeepLargestInflatedComponent(&g, kCheckInflationM);
-  g.name = "gen:" + spec.kind + ":" + std::to_string(spec.seed);
-  if (spec.size_m != 20.0) {
-    char b[32];
-    std::snprintf(b, sizeof b, ":%g", spec.size_m);
-    g.name += b;
-  }
+  g.name = GeneratorSpecName(spec);
   return g;
 }
 
+bool IsUnlimitedGeneratorSpec(const std::string& spec) {
+  if (spec.rfind("gen:", 0) != 0) return false;
+  const std::vector<std::string> parts = SplitColons(spec);
+  return parts.size() >= 3 && parts[2] == "*";
+}
+
+std::string UnlimitedLayoutSpec(const std::string& unlimited, uint64_t seed, uint64_t index) {
+  std::vector<std::string> parts = SplitColons(unlimited);
+  Rng rng(seed, index, 0x1a7 /* layout */);
+  parts[2] = std::to_string(kUnlimitedFirstSeed + rng.Below(uint64_t(1) << 40));
+  std::string spec = parts[0];
+  for (size_t i = 1; i < parts.size(); ++i) spec += ":" + parts[i];
+  return spec;
+}
+
+std::string GeneratorSpecName(const GeneratorSpec& spec) {
+  std::string name = "gen:" + spec.kind + ":" + std::to_string(spec.seed);
+  if (spec.size_m != 20.0) {
+    char b[32];
+    std::snprintf(b, sizeof b, ":%g", spec.size_m);
+    name += b;
+  }
+  return name;
+}
+
 std::vector<std::string> ExpandGeneratorRange(const std::string& entry) {
+  if (IsUnlimitedGeneratorSpec(entry)) {
+    ParseGeneratorSpec(UnlimitedLayoutSpec(entry, 0, 0));  // the kind and the size
+    return {entry};
+  }
   if (entry.rfind("gen:", 0) != 0 || entry.find("..") == std::string::npos) return {entry};
   const std::vector<std::string> parts = SplitColons(entry);
   const std::string usage = "expected gen:<kind>:<first>..<last>[:<size_m>], e.g. gen:caves:0..99";
@@ -307,11 +331,15 @@ int KeepLargestInflatedComponent(OccupancyGrid* grid, double inflation_m) {
     in_largest[size_t(i)] = largest >= 0 && comps.labels[i] == largest;
   // A free cell stays when the robot's centre, inside the largest component, can be that close:
   // within the inflation (and a cell) of it.
-  const std::vector<float> dist = DistanceTransformCells(w, h, in_largest);
+  // The test was float(distance) <= keep; the largest whole squared distance passing it gives
+  // the same cells.
   const float keep = float(inflation_m / grid->resolution() + 1.0);
+  int keep_sq = int(double(keep) * keep) + 2;
+  while (keep_sq > 0 && !(float(std::sqrt(double(keep_sq))) <= keep)) --keep_sq;
+  const std::vector<uint8_t> near = NearSource(w, h, in_largest, double(keep_sq));
   int closed = 0;
   for (int i = 0; i < w * h; ++i) {
-    if (grid->at(i) != Cell::kFree || dist[size_t(i)] <= keep) continue;
+    if (grid->at(i) != Cell::kFree || near[size_t(i)]) continue;
     grid->mutable_cells()[size_t(i)] = Cell::kOccupied;
     ++closed;
   }

@@ -4,6 +4,8 @@
 //
 //   gen:<kind>:<seed>[:<size_m>]      one layout (a map spec LoadMap accepts)
 //   gen:<kind>:<first>..<last>        in a scene-set split: every seed of the range
+//   gen:<kind>:*[:<size_m>]           in a scene-set split: a new layout every episode that
+//                                     draws it ("unlimited"; BatchEnv builds it per env slot)
 //
 // Kinds (size_m is the side of the square map, default 20 m, in [8, 100]):
 //   corridors  a tree of L-shaped corridors grown from the centre: each random sample joins its
@@ -44,8 +46,20 @@ GeneratorSpec ParseGeneratorSpec(const std::string& spec);
 OccupancyGrid GenerateLayout(const GeneratorSpec& spec);
 
 // In a scene-set split: "gen:<kind>:<first>..<last>[:<size_m>]" becomes one spec per seed (at
-// most 100000); any other entry is returned as it is. InputError for a malformed range.
+// most 100000); any other entry (an unlimited one included, checked) is returned as it is.
+// InputError for a malformed range.
 std::vector<std::string> ExpandGeneratorRange(const std::string& entry);
+
+// "gen:<kind>:*[:<size_m>]": a new layout for every episode that draws the entry.
+bool IsUnlimitedGeneratorSpec(const std::string& spec);
+// The first seed an unlimited entry draws from: seeds below it stay for named sets (validation
+// and held-out layouts name seeds such as 900000), so unlimited training never meets them.
+inline constexpr uint64_t kUnlimitedFirstSeed = 1000000;
+// The layout an unlimited entry gives the episode keyed (seed, index): "gen:<kind>:<s>[:size]"
+// with s in [kUnlimitedFirstSeed, kUnlimitedFirstSeed + 2^40), a function of the key alone.
+std::string UnlimitedLayoutSpec(const std::string& unlimited, uint64_t seed, uint64_t index);
+// The spec naming `spec`'s layout: "gen:<kind>:<seed>", with ":<size_m>" unless 20 m.
+std::string GeneratorSpecName(const GeneratorSpec& spec);
 
 // Keeps only the largest 4-connected component of the free space that survives an inflation of
 // `inflation_m`: free cells outside it become occupied. Returns the cells it closed.

@@ -117,13 +117,21 @@ GlobalPlanner::GlobalPlanner(GlobalPlannerKind kind, const GlobalPlanParams& par
 }
 
 GlobalPlanner::MapBuffers& GlobalPlanner::BuffersFor(const PlanningMap* map) {
+  if (g_.size() < map->cost.cost.size()) g_.assign(map->cost.cost.size(), 0.0f);
+  if (map->per_episode) {
+    // A slot's own layout lives for an episode: one buffer for all of them, filled whole for
+    // every plan (its address may be a dead layout's, so it is never trusted).
+    episode_buffers_.map = map;
+    episode_buffers_.cost = map->cost;
+    episode_buffers_.holds_map_costs = true;
+    return episode_buffers_;
+  }
   for (auto& b : buffers_)
     if (b->map == map) return *b;
   // First plan on this map: the only allocation (a copy of its static costs).
   auto b = std::make_unique<MapBuffers>();
   b->map = map;
   b->cost = map->cost;
-  if (g_.size() < map->cost.cost.size()) g_.assign(map->cost.cost.size(), 0.0f);
   buffers_.push_back(std::move(b));
   return *buffers_.back();
 }
@@ -142,8 +150,9 @@ void GlobalPlanner::RestoreCostmap() {
   // request's base are not restored: that snapshot may be gone, and the next plan on the map
   // copies its base whole.
   const int w = applied_->cost.width;
-  const bool restore = applied_->holds_map_costs;
-  const float* base = applied_->map->cost.cost.data();
+  // The episode buffer is refilled by its next plan, and its map may be gone by now.
+  const bool restore = applied_->holds_map_costs && applied_ != &episode_buffers_;
+  const float* base = restore ? applied_->map->cost.cost.data() : nullptr;
   float* cost = applied_->cost.cost.data();
   float* g = g_.data();
   for (int k = 0; k < num_windows_; ++k) {

@@ -209,7 +209,8 @@ class GlobalPlanner {
   // ConfigError for inconsistent parameters (weight_far_m < weight_near_m).
   GlobalPlanner(GlobalPlannerKind kind, const GlobalPlanParams& params, const SocnavConfig& world);
 
-  // Plans for `req` into `out` (buffers reused: no allocation once warm on that map).
+  // Plans for `req` into `out` (buffers reused: no allocation once warm on that map; a
+  // per_episode map is copied into one shared buffer).
   void Plan(const GlobalPlanRequest& req, GlobalPlanResult* out);
 
   // The costmap Plan searches, left applied for inspection (tests, rendering) until
@@ -241,6 +242,7 @@ class GlobalPlanner {
   double spacing_m_, max_speed_mps_, dt_s_;
   AStarPlanner astar_;
   std::vector<std::unique_ptr<MapBuffers>> buffers_;  // one per map seen, kept warm
+  MapBuffers episode_buffers_;                        // for every per_episode map
   std::vector<float> g_;  // accumulated Gaussians (largest map seen), 0 outside the windows
   MapBuffers* applied_ = nullptr;  // the buffers whose windows are written
   std::array<Window, kMaxPlanPeds> windows_;

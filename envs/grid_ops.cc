@@ -57,20 +57,92 @@ std::vector<double> SquaredDistanceTransformCells(int width, int height,
   std::vector<double> out(n, kInf);
   if (n == 0) return out;
   const int longest = std::max(width, height);
-  std::vector<double> f(longest), d(longest), z(longest + 1);
+  std::vector<double> f(longest), z(longest + 1);
   std::vector<int> v(longest);
-  // Columns first (along y), then rows (along x) over the column result.
-  for (int cx = 0; cx < width; ++cx) {
-    for (int cy = 0; cy < height; ++cy) f[cy] = is_source[size_t(cy) * width + cx] ? 0.0 : kInf;
-    SquaredDistance1D(f.data(), height, d.data(), v.data(), z.data());
-    for (int cy = 0; cy < height; ++cy) out[size_t(cy) * width + cx] = d[cy];
+  // Columns first (along y): over a 0/inf column the lower envelope is the squared distance
+  // to the nearest source, found by a sweep each way (exact, as the general pass would give).
+  std::vector<int> last(size_t(width), -1);  // the nearest source above, per column
+  for (int cy = 0; cy < height; ++cy) {
+    const uint8_t* src = is_source.data() + size_t(cy) * width;
+    double* row = out.data() + size_t(cy) * width;
+    for (int cx = 0; cx < width; ++cx) {
+      if (src[cx]) last[size_t(cx)] = cy;
+      if (last[size_t(cx)] >= 0) {
+        const double dy = cy - last[size_t(cx)];
+        row[cx] = dy * dy;
+      }
+    }
   }
+  std::fill(last.begin(), last.end(), -1);  // now the nearest source below
+  for (int cy = height - 1; cy >= 0; --cy) {
+    const uint8_t* src = is_source.data() + size_t(cy) * width;
+    double* row = out.data() + size_t(cy) * width;
+    for (int cx = 0; cx < width; ++cx) {
+      if (src[cx]) last[size_t(cx)] = cy;
+      if (last[size_t(cx)] >= 0) {
+        const double dy = last[size_t(cx)] - cy;
+        row[cx] = std::min(row[cx], dy * dy);
+      }
+    }
+  }
+  // Then rows (along x) over the column result.
   for (int cy = 0; cy < height; ++cy) {
     double* row = out.data() + size_t(cy) * width;
     std::copy(row, row + width, f.begin());
     SquaredDistance1D(f.data(), width, row, v.data(), z.data());
   }
   return out;
+}
+
+std::vector<uint8_t> NearSource(int width, int height, const std::vector<uint8_t>& is_source,
+                                double limit_sq) {
+  const size_t n = size_t(width) * height;
+  std::vector<uint8_t> near(n, 0);
+  if (n == 0 || !(limit_sq >= 0)) return near;
+  const int reach = int(std::floor(std::sqrt(limit_sq)));
+  // half[dy]: the widest |dx| with dx^2 + dy^2 <= limit_sq, in whole cells (exactly).
+  std::vector<int> half(size_t(reach) + 1);
+  for (int dy = 0; dy <= reach; ++dy) {
+    int h = int(std::floor(std::sqrt(std::max(0.0, limit_sq - double(dy) * dy))));
+    while (h > 0 && double(h) * h + double(dy) * dy > limit_sq) --h;
+    while (double(h + 1) * (h + 1) + double(dy) * dy <= limit_sq) ++h;
+    half[size_t(dy)] = double(dy) * dy <= limit_sq ? h : -1;
+  }
+  // The distance to the nearest source in the cell's column, up and down (reach + 1: beyond).
+  const int beyond = reach + 1;
+  std::vector<int> col(n, beyond), last(size_t(width), -beyond - 1);
+  for (int cy = 0; cy < height; ++cy)
+    for (int cx = 0; cx < width; ++cx) {
+      const size_t i = size_t(cy) * width + cx;
+      if (is_source[i]) last[size_t(cx)] = cy;
+      col[i] = std::min(beyond, cy - last[size_t(cx)]);
+    }
+  std::fill(last.begin(), last.end(), height + beyond + 1);
+  for (int cy = height - 1; cy >= 0; --cy)
+    for (int cx = 0; cx < width; ++cx) {
+      const size_t i = size_t(cy) * width + cx;
+      if (is_source[i]) last[size_t(cx)] = cy;
+      col[i] = std::min(col[i], last[size_t(cx)] - cy);
+    }
+  // Along each row, a column point dy away covers the span of x within half[dy] of it.
+  std::vector<int> cover(size_t(width) + 1);
+  for (int cy = 0; cy < height; ++cy) {
+    std::fill(cover.begin(), cover.end(), 0);
+    const int* c = col.data() + size_t(cy) * width;
+    for (int cx = 0; cx < width; ++cx) {
+      if (c[cx] > reach || half[size_t(c[cx])] < 0) continue;
+      const int h = half[size_t(c[cx])];
+      ++cover[size_t(std::max(0, cx - h))];
+      --cover[size_t(std::min(width, cx + h + 1))];
+    }
+    uint8_t* out = near.data() + size_t(cy) * width;
+    int open = 0;
+    for (int cx = 0; cx < width; ++cx) {
+      open += cover[size_t(cx)];
+      out[cx] = open > 0;
+    }
+  }
+  return near;
 }
 
 std::vector<float> DistanceTransformCells(int width, int height,
@@ -108,10 +180,10 @@ std::vector<uint8_t> InflatedFreeMask(const OccupancyGrid& grid, double radius_m
   std::vector<uint8_t> free(grid.size());
   for (int i = 0; i < grid.size(); ++i) free[i] = grid.at(i) == Cell::kFree;
   if (radius_m <= 0) return free;
-  const std::vector<double> d2 =
-      SquaredDistanceTransformCells(grid.width(), grid.height(), NonFreeMask(grid));
-  const double limit = InflationRadiusSquaredCells(radius_m, grid.resolution());
-  for (int i = 0; i < grid.size(); ++i) free[i] = free[i] && d2[i] > limit;
+  const std::vector<uint8_t> near =
+      NearSource(grid.width(), grid.height(), NonFreeMask(grid),
+                 InflationRadiusSquaredCells(radius_m, grid.resolution()));
+  for (int i = 0; i < grid.size(); ++i) free[i] = free[i] && !near[i];
   return free;
 }
 
@@ -135,6 +207,23 @@ int32_t Flood(int width, int height, const std::vector<uint8_t>& mask, bool eigh
   size_t head = 0, tail = 0;
   queue[tail++] = seed;
   labels[seed] = label;
+  auto visit = [&](int32_t j) {
+    if (!mask[size_t(j)] || labels[size_t(j)] != -1) return;
+    labels[size_t(j)] = label;
+    queue[tail++] = j;
+  };
+  if (!eight_connected) {
+    // The common case (free space for planning), without the 3x3 loop.
+    while (head < tail) {
+      const int32_t i = queue[head++];
+      const int cy = i / width, cx = i - cy * width;
+      if (cx > 0) visit(i - 1);
+      if (cx + 1 < width) visit(i + 1);
+      if (cy > 0) visit(i - width);
+      if (cy + 1 < height) visit(i + width);
+    }
+    return int32_t(tail);
+  }
   while (head < tail) {
     const int32_t i = queue[head++];
     const int cx = i % width, cy = i / width;

@@ -17,6 +17,12 @@ std::vector<float> DistanceTransformCells(int width, int height,
 std::vector<double> SquaredDistanceTransformCells(int width, int height,
                                                   const std::vector<uint8_t>& is_source);
 
+// 1 where some source cell centre lies within squared distance `limit_sq` (in cells) of the cell's
+// centre: SquaredDistanceTransformCells(...) <= limit_sq, found by a window of the limit's width
+// over the column distances, cheaper than the whole transform for the small radii of inflation.
+std::vector<uint8_t> NearSource(int width, int height, const std::vector<uint8_t>& is_source,
+                                double limit_sq);
+
 // (radius_m / resolution_m)^2 with a small epsilon, so that 0.25 m at 0.1 m keeps the 21-cell
 // disc (0.25 / 0.1 is 2.4999999999999996 in floating point). Compare squared distances <= it.
 double InflationRadiusSquaredCells(double radius_m, double resolution_m);

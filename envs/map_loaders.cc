@@ -215,6 +215,10 @@ OccupancyGrid LoadMap(const std::string& spec, const std::filesystem::path& maps
     grid.name = spec;
     return grid;
   }
+  if (IsUnlimitedGeneratorSpec(spec))
+    throw InputError(spec,
+                     "stands for a new layout every episode (a scene set's entry, built by the "
+                     "env); name a seed to load one layout, e.g. gen:offices:7");
   if (spec.rfind("gen:", 0) == 0) {
     OccupancyGrid grid = GenerateLayout(ParseGeneratorSpec(spec));
     grid.name = spec;

@@ -98,14 +98,21 @@ class ObstacleSetTable {
     sets_.push_back(std::move(set));
     return int(sets_.size()) - 1;
   }
+  // Set `id` becomes `set` (an env slot's layout, rebuilt at reset). Only the env on that id
+  // may be stepping meanwhile: other ids are untouched.
+  void Replace(int id, std::shared_ptr<const ObstacleSet> set) {
+    sets_.at(size_t(id)) = std::move(set);
+  }
   int size() const { return int(sets_.size()); }
   const ObstacleSet* Get(int id) const {
     return id >= 0 && id < int(sets_.size()) ? sets_[id].get() : nullptr;
   }
-  // The most segments any set has: the size ORCA's per-thread scratch needs for obstacle lines.
+  // The most segments any set has: the size ORCA's per-thread scratch starts with (it grows for
+  // a larger set added later).
   int MaxSegments() const {
     int m = 0;
-    for (const auto& s : sets_) m = std::max(m, s->num_segments());
+    for (const auto& s : sets_)
+      if (s) m = std::max(m, s->num_segments());
     return m;
   }
 

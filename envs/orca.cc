@@ -336,6 +336,16 @@ OrcaScratch::OrcaScratch(int capacity, int max_segments_in)
       proj_lines(max_segments_in + capacity),
       max_segments(max_segments_in) {}
 
+void OrcaScratch::Fit(int segments) {
+  if (segments <= max_segments) return;
+  const size_t capacity = agent_dist_sq.size();
+  obst_dist_sq.resize(size_t(segments));
+  obst_ids.resize(size_t(segments));
+  lines.resize(size_t(segments) + capacity);
+  proj_lines.resize(size_t(segments) + capacity);
+  max_segments = segments;
+}
+
 OrcaWorkspace::OrcaWorkspace(const ObstacleSetTable& table, const CrowdState& state,
                              int num_threads) {
   if (num_threads <= 0) num_threads = omp_get_max_threads();
@@ -359,17 +369,16 @@ void OrcaComputeVelocities(const OrcaConfig& config, const ObstacleSetTable& tab
   const float* vy = state.vy.data();
   const float* rad = state.radius.data();
   const uint8_t* active = state.active.data();
-  float* agent_d = scratch.agent_dist_sq.data();
-  int32_t* agent_id = scratch.agent_ids.data();
-  float* obst_d = scratch.obst_dist_sq.data();
-  int32_t* obst_id = scratch.obst_ids.data();
-  OrcaLine* lines = scratch.lines.data();
 
   for (int env = env_begin; env < env_end; ++env) {
     const int base = env * cap;
     const ObstacleSet* set = config.wall_segments ? table.Get(state.obstacle_set[env]) : nullptr;
-    if (set && set->num_segments() > scratch.max_segments)
-      set = nullptr;  // scratch too small: a bug
+    if (set) scratch.Fit(set->num_segments());
+    float* agent_d = scratch.agent_dist_sq.data();
+    int32_t* agent_id = scratch.agent_ids.data();
+    float* obst_d = scratch.obst_dist_sq.data();
+    int32_t* obst_id = scratch.obst_ids.data();
+    OrcaLine* lines = scratch.lines.data();
     int env_agent_pairs = 0, env_obstacle_pairs = 0;
     for (int i = 0; i < cap; ++i) {
       const int s = base + i;

@@ -113,9 +113,12 @@ struct OrcaLine {
   float px, py, dx, dy;
 };
 
-// Scratch for one thread: neighbour lists and half-planes, sized once (no allocation in a step).
+// Scratch for one thread: neighbour lists and half-planes, sized once; it grows only when a set
+// with more segments than any before shows up (an env slot's new layout).
 struct OrcaScratch {
   OrcaScratch(int capacity, int max_segments);
+  // Room for a set of `segments` segments.
+  void Fit(int segments);
   std::vector<float> agent_dist_sq;
   std::vector<int32_t> agent_ids;
   std::vector<float> obst_dist_sq;

@@ -37,8 +37,9 @@ struct Trace {
   ReplanCounters counters;
 };
 
-Trace RunEnv(const WorldConfig& world, const GlobalPlannerConfig& global, int num_envs, int steps) {
-  BatchEnv env(world, num_envs, kMaps);
+Trace RunEnv(const WorldConfig& world, const GlobalPlannerConfig& global, int num_envs, int steps,
+             const std::vector<std::string>& maps = kMaps) {
+  BatchEnv env(world, num_envs, maps);
   Replanner replanner(global, env);
   env.Reset();
   replanner.Update(env);
@@ -134,6 +135,24 @@ TEST(Replanner, EvalModeIsDeterministicAcrossThreadCounts) {
   // And replanning changed what happened (against the fixed waypoints).
   const Trace none = RunEnv(w, Global("none", "eval", 1), 12, 150);
   EXPECT_NE(a.poses, none.poses);
+}
+
+TEST(Replanner, PlansOnLayoutsThatSlotsReplaceEveryEpisode) {
+  // Unlimited scenes: short episodes, so slots move to new layouts while plans on their old
+  // ones are queued or running (the replanner holds those maps).
+  const std::vector<std::string> maps = {"gen:caves:*", "gen:offices:*", "proc:11:16"};
+  const WorldConfig w = World(9, 150);
+  const Trace train = RunEnv(w, Global("ppp", "train", 2), 16, 400, maps);
+  EXPECT_GT(train.counters.applied, 0);
+  EXPECT_GT(train.counters.stale, 0);
+  ExpectCountersAddUp(train.counters);
+  // Eval mode stays independent of the thread count.
+  const Trace a = RunEnv(w, Global("ppp", "eval", 1), 12, 300, maps);
+  const Trace b = RunEnv(w, Global("ppp", "eval", 3), 12, 300, maps);
+  EXPECT_GT(a.counters.applied, 0);
+  EXPECT_EQ(a.poses, b.poses);
+  EXPECT_EQ(a.waypoints, b.waypoints);
+  ExpectCountersAddUp(a.counters);
 }
 
 TEST(Replanner, EvalAppliesExactlyLatencyStepsAfterTheRequest) {

@@ -99,6 +99,34 @@ TEST(Generators, RangesExpandToOneSpecPerSeed) {
   EXPECT_THROW(ExpandGeneratorRange("gen:mazes:0..3"), InputError);
 }
 
+TEST(Generators, UnlimitedEntriesNameAFreshSeedPerEpisodeKey) {
+  EXPECT_TRUE(IsUnlimitedGeneratorSpec("gen:caves:*"));
+  EXPECT_TRUE(IsUnlimitedGeneratorSpec("gen:offices:*:30"));
+  EXPECT_FALSE(IsUnlimitedGeneratorSpec("gen:caves:3"));
+  EXPECT_FALSE(IsUnlimitedGeneratorSpec("proc:*"));
+  // A function of the key, above every named seed, the size kept.
+  const std::string a = UnlimitedLayoutSpec("gen:caves:*", 7, 3);
+  EXPECT_EQ(a, UnlimitedLayoutSpec("gen:caves:*", 7, 3));
+  EXPECT_NE(a, UnlimitedLayoutSpec("gen:caves:*", 7, 4));
+  EXPECT_NE(a, UnlimitedLayoutSpec("gen:caves:*", 8, 3));
+  EXPECT_GE(ParseGeneratorSpec(a).seed, kUnlimitedFirstSeed);
+  const GeneratorSpec sized = ParseGeneratorSpec(UnlimitedLayoutSpec("gen:offices:*:30", 1, 2));
+  EXPECT_EQ(sized.kind, "offices");
+  EXPECT_EQ(sized.size_m, 30.0);
+  EXPECT_EQ(GeneratorSpecName(sized), UnlimitedLayoutSpec("gen:offices:*:30", 1, 2));
+  // In a split it stays one entry; a bad kind or size is refused there, and LoadMap says what
+  // the entry is for.
+  EXPECT_EQ(ExpandGeneratorRange("gen:caves:*"), (std::vector<std::string>{"gen:caves:*"}));
+  EXPECT_THROW(ExpandGeneratorRange("gen:mazes:*"), InputError);
+  EXPECT_THROW(ExpandGeneratorRange("gen:caves:*:500"), InputError);
+  try {
+    LoadMap("gen:caves:*", "");
+    FAIL() << "loaded an unlimited entry";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("new layout every episode"), std::string::npos);
+  }
+}
+
 std::filesystem::path WriteSet(const std::string& yaml) {
   const auto path = testing::TempDir("gen_scenes") / "set.yaml";
   std::ofstream(path) << yaml;

@@ -92,6 +92,23 @@ TEST(Inflation, MatchesBruteForceOnRandomGrids) {
   }
 }
 
+TEST(NearSource, EqualsTheDistanceTransformUnderTheLimit) {
+  Rng rng(11);
+  const double limits[] = {0.0, 1.0, 2.0, 6.25 + 1e-6, 12.0, 30.25, 90.0, 1e4};
+  for (int trial = 0; trial < 64; ++trial) {
+    const int w = rng.Int(1, 40), h = rng.Int(1, 40);
+    const double density = std::vector<double>{0.0, 0.005, 0.05, 0.4}[trial % 4];
+    std::vector<uint8_t> source(size_t(w) * h);
+    for (auto& c : source) c = rng.Uniform() < density;
+    const std::vector<double> d2 = SquaredDistanceTransformCells(w, h, source);
+    const double limit = limits[trial % 8];
+    const std::vector<uint8_t> near = NearSource(w, h, source, limit);
+    for (size_t i = 0; i < source.size(); ++i)
+      ASSERT_EQ(near[i], d2[i] <= limit ? 1 : 0)
+          << "trial " << trial << " cell " << i << " limit " << limit << " d2 " << d2[i];
+  }
+}
+
 TEST(Inflation, QuarterMetreKernelIsTheBenchmarkDisc) {
   // One obstacle in the middle of a free grid: 0.25 m at 0.1 m blocks the 21-cell disc.
   OccupancyGrid g(21, 21, 0.1, MapOrigin{}, Cell::kFree);
