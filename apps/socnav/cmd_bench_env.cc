@@ -53,6 +53,7 @@ int RunBenchEnv(const BenchEnvArgs& args) {
     replanner.Update(env);
   }
   const ReplanCounters before = replanner.counters();
+  const int64_t prefetched0 = env.layouts_prefetched(), built0 = env.layouts_built_at_reset();
   int64_t episodes = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (int t = 0; t < args.steps; ++t) {
@@ -74,7 +75,10 @@ int RunBenchEnv(const BenchEnvArgs& args) {
       {"map_knowledge", global.map_knowledge},
       {"seconds", s},
       {"us_per_env_step_per_thread", 1e6 * s * args.threads / (double(args.steps) * args.envs)},
-      {"episodes_finished", episodes}};
+      {"episodes_finished", episodes},
+      // Unlimited scenes (gen:<kind>:*): new layouts built ahead of their resets, and at them.
+      {"layouts_prefetched", env.layouts_prefetched() - prefetched0},
+      {"layouts_built_at_reset", env.layouts_built_at_reset() - built0}};
   // Replanning over the timed loop (latencies: the recent ring).
   const ReplanCounters c = replanner.counters();
   j["planner"] = args.planner;

@@ -34,8 +34,10 @@ LABELS = {
     "ccurve7-ppp": "general_close on 7 layouts+PPP (ours)",
     "ccurve51-ppp": "general_close on 51 layouts+PPP (ours)",
     "ccurve2007-ppp": "general_close on 2,007 layouts+PPP (ours)",
+    "ccurveunlimited-ppp": "general_close on unlimited layouts+PPP (ours)",
 }
-ORDER = ["close-ppp", "ccurve7-ppp", "ccurve51-ppp", "ccurve2007-ppp", "observed-ppp",
+ORDER = ["close-ppp", "ccurve7-ppp", "ccurve51-ppp", "ccurve2007-ppp", "ccurveunlimited-ppp",
+         "observed-ppp",
          "general-ppp", "general", "ttc-ppp", "curve7-ppp", "curve51-ppp", "curve2007-ppp",
          "tuned-ppp", "memory-ppp", "dwa-ppp", "dwa", "straight-ppp", "straight"]
 PAPER = {"dwa": "dwa", "dwa-ppp": "dwa-ppp"}  # rows of table1.json with the paper's values
@@ -64,21 +66,25 @@ def figures(summary):
     return out
 
 
+def family_and_seed(name):
+    """A row name <family>-s<seed>[-ppp] as (<family>[-ppp], seed); another name as (name, None)."""
+    m = re.fullmatch(r"(.+?)-s(\d+)(-ppp)?", name)
+    return ((m.group(1) + (m.group(3) or "")), int(m.group(2))) if m else (name, None)
+
+
+def summaries(base):
+    """(family, seed, summary) of every BASE/<row>/summary.json, in row-name order."""
+    for name in sorted(os.listdir(base)) if os.path.isdir(base) else []:
+        path = os.path.join(base, name, "summary.json")
+        if os.path.exists(path):
+            with open(path) as f:
+                yield (*family_and_seed(name), json.load(f))
+
+
 def load(results):
     rows = {}
     for split in ("table1", "unseen"):
-        base = os.path.join(results, "eval", split)
-        if not os.path.isdir(base):
-            continue
-        for name in sorted(os.listdir(base)):
-            path = os.path.join(base, name, "summary.json")
-            if not os.path.exists(path):
-                continue
-            with open(path) as f:
-                s = json.load(f)
-            m = re.fullmatch(r"(.+?)-s(\d+)(-ppp)?", name)
-            family = (m.group(1) + (m.group(3) or "")) if m else name
-            seed = int(m.group(2)) if m else None
+        for family, seed, s in summaries(os.path.join(results, "eval", split)):
             entry = rows.setdefault(family, {}).setdefault(seed, {})
             entry[split] = figures(s)
             if split == "unseen":

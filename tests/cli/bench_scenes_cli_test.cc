@@ -2,6 +2,7 @@
 // map_server map at a resolution other than the iGibson maps' 0.1 m/px, and generated plans.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -48,6 +49,20 @@ TEST(BenchScenesCli, TrainRunsOnARosMapAtFiveCentimetres) {
                        " train.num_envs=4 validation.interval_steps=0");
   EXPECT_GT(j.value("env_steps_per_s", 0.0), 0) << j.dump();
   EXPECT_EQ(j.value("scenes", ""), ros);
+}
+
+TEST(BenchScenesCli, UnlimitedScenesBuildTheirLayoutsAheadOfTheResets) {
+  const auto set = testing::TempDir("bench_unlimited") / "set.yaml";
+  std::ofstream(set) << "name: u\nsplits:\n  train: [\"gen:caves:*\", proc:7:18]\n"
+                        "  test: [\"gen:caves:*\"]\n";
+  const auto env = Bench("env --envs 4 --threads 1 --peds 3 --steps 200 --scenes " + set.string() +
+                         " episode.max_steps=20");
+  EXPECT_GT(env.value("episodes_finished", 0), 20) << env.dump();
+  EXPECT_GT(env.value("layouts_prefetched", 0), 10) << env.dump();
+  // A planner benchmark plans on fixed maps: an unlimited entry is one clear message.
+  const auto r = RunCommand(kBin + " bench plan --plans 5 --scenes " + set.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("new layout every episode"), std::string::npos) << r.output;
 }
 
 TEST(BenchScenesCli, AMissingMapIsOneMessage) {
