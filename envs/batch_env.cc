@@ -112,16 +112,20 @@ void BatchEnv::Init(const std::vector<std::string>& maps) {
     throw ConfigError("BatchEnv: the scene list '" + config_.env.scenes + "' split '" +
                       config_.env.split + "' is empty");
   bool unlimited = false;
+  SceneWorld first;  // every slot's world until its first reset
   for (const auto& spec : maps) {
     if (IsUnlimitedGeneratorSpec(spec)) {
       // Its layouts are built per episode; one now checks the entry and sizes ORCA's scratch.
       ExpandGeneratorRange(spec);
-      obstacles_.Add(BuildWorld(UnlimitedLayoutSpec(spec, config_.env.seed, 0), true).obstacles);
+      SceneWorld probe = BuildWorld(UnlimitedLayoutSpec(spec, config_.env.seed, 0), true);
+      obstacles_.Add(probe.obstacles);
+      if (!first.map) first = std::move(probe);
       scenes_.push_back(SceneWorld{spec, nullptr, nullptr, nullptr});
       unlimited = true;
     } else {
       scenes_.push_back(BuildWorld(spec, false));
       obstacles_.Add(scenes_.back().obstacles);
+      if (!first.map || first.map->per_episode) first = scenes_.back();
     }
     scene_names_.push_back(spec);
   }
@@ -144,6 +148,7 @@ void BatchEnv::Init(const std::vector<std::string>& maps) {
   }
   robots_.resize(num_envs_);
   slots_.resize(num_envs_);
+  for (Slot& slot : slots_) slot.world = first;
   waypoints_.assign(size_t(num_envs_) * kMaxWaypoints, Waypoint{0, 0});
   const size_t cells = size_t(sensor_->map_cells()) * sensor_->map_cells();
   actions_.assign(size_t(num_envs_) * 2, 0.f);
