@@ -20,18 +20,16 @@ UNLIMITED_SHARE = 13 / 20
 
 
 def layouts_met(results, family):
-    """An unlimited run's layouts up to its chosen checkpoint, expected from its episode count
-    (the 7 houses plus the generated share of its episodes), mean over seeds; None without runs."""
+    """An unlimited run's layouts over its 1.0 M env steps, as many as a fixed point offers,
+    expected from its episode count (the 7 houses plus the generated share of its episodes),
+    mean over seeds; None without runs."""
     counts = []
     runs = os.path.join(results, "runs")
     for name in sorted(os.listdir(runs)) if os.path.isdir(runs) else []:
         if not name.startswith(family.replace("-ppp", "") + "-s"):
             continue
-        with open(os.path.join(runs, name, "best.json")) as f:
-            best = json.load(f)["env_steps"]
         with open(os.path.join(runs, name, "metrics.jsonl")) as f:
-            episodes = [json.loads(line)["episodes"] for line in f
-                        if line.strip() and json.loads(line)["env_steps"] <= best]
+            episodes = [json.loads(line)["episodes"] for line in f if line.strip()]
         counts.append(7 + UNLIMITED_SHARE * episodes[-1])
     return sum(counts) / len(counts) if counts else None
 
@@ -66,7 +64,7 @@ def main(results):
              "training houses, plus seeds 0..N of each of the four generator families: "
              "`configs/scenes/general-<N>.yaml`; 407 is `general_close.yaml` itself; unlimited: "
              "`general-unlimited.yaml`, a new layout for every episode that draws a family, "
-             "plotted at the layouts its runs met up to their chosen checkpoints, expected from "
+             "plotted at the layouts its runs met in their 1.0 M env steps, expected from "
              "their episode counts), 1.0 M env steps, its best-validation "
              "checkpoint, with PPP. Held-out: `configs/eval/unseen.yaml` (gen:halls, a family never "
              "trained on, and the Willow Garage office; 1,760 episodes). Mean ± 95 % t-interval "
@@ -75,7 +73,7 @@ def main(results):
              "| training layouts | seeds | held-out SR | halls SR | Willow SR | Table I SR | Table I UnCoOp SR |",
              "|---|---|---|---|---|---|---|"]
     for r in rows:
-        n = r["layouts"] if r["layouts"] != "unlimited" else f"unlimited (≈{r['layouts_met']:,.0f} met)"
+        n = r["layouts"] if r["layouts"] != "unlimited" else f"unlimited (≈{r['layouts_met']:,.0f} met in a run)"
         lines.append(f"| {n} | {len(r['seeds'])} | {cell(r['unseen_sr'])} | "
                      f"{cell(r['halls_sr'])} | {cell(r['willow_sr'])} | {cell(r['table1_sr'])} | "
                      f"{cell(r['table1_uncoop_sr'])} |")
