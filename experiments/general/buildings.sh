@@ -27,7 +27,7 @@ set_file=runs/buildings/scenes.yaml
 mv "$set_file.tmp" "$set_file"
 
 rows=(dwa-ppp:dwa:ppp straight-ppp:straight:ppp)
-for p in "$pol"/close-s*.ckpt "$pol"/ccurveunlimited-s*.ckpt "$t1"/memory-s*.ckpt \
+for p in "$pol"/close-s*.ckpt "$pol"/ccurveunlimited-s*.ckpt "$pol"/curriculum-s*.ckpt "$t1"/memory-s*.ckpt \
   "$sweep"/tuned-s*.ckpt; do
   [ -e "$p" ] || continue
   rows+=("$(basename "$p" .ckpt)-ppp:sac:$p:ppp")

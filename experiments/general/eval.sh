@@ -22,9 +22,10 @@ for p in "$res"/policies/general-s*.ckpt; do
   rows+=("$s:sac:$p:none" "$s-ppp:sac:$p:ppp")
 done
 # Our later presets, with PPP only: general_close.yaml (close-s<seed>, exported here), its
-# layout-count curve (ccurve<N>-s<seed>: general_close.yaml on configs/scenes/general-<N>.yaml)
+# layout-count curve (ccurve<N>-s<seed>: general_close.yaml on configs/scenes/general-<N>.yaml),
+# general_curriculum.yaml (curriculum-s<seed>)
 # and general_observed.yaml (issue 31's, exported under experiments/results/unknown/policies/).
-for p in "$res"/policies/close-s*.ckpt "$res"/policies/ccurve*-s*.ckpt \
+for p in "$res"/policies/close-s*.ckpt "$res"/policies/ccurve*-s*.ckpt "$res"/policies/curriculum-s*.ckpt \
   experiments/results/unknown/policies/observed-s*.ckpt; do
   [ -e "$p" ] || continue
   rows+=("$(basename "$p" .ckpt)-ppp:sac:$p:ppp")

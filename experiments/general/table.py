@@ -35,9 +35,10 @@ LABELS = {
     "ccurve51-ppp": "general_close on 51 layouts+PPP (ours)",
     "ccurve2007-ppp": "general_close on 2,007 layouts+PPP (ours)",
     "ccurveunlimited-ppp": "general_close on unlimited layouts+PPP (ours)",
+    "curriculum-ppp": "general_curriculum+PPP (ours)",
 }
 ORDER = ["close-ppp", "ccurve7-ppp", "ccurve51-ppp", "ccurve2007-ppp", "ccurveunlimited-ppp",
-         "observed-ppp",
+         "curriculum-ppp", "observed-ppp",
          "general-ppp", "general", "ttc-ppp", "curve7-ppp", "curve51-ppp", "curve2007-ppp",
          "tuned-ppp", "memory-ppp", "dwa-ppp", "dwa", "straight-ppp", "straight"]
 PAPER = {"dwa": "dwa", "dwa-ppp": "dwa-ppp"}  # rows of table1.json with the paper's values
