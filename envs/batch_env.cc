@@ -115,8 +115,8 @@ void BatchEnv::Init(const std::vector<std::string>& maps) {
   SceneWorld first;  // every slot's world until its first reset
   for (const auto& spec : maps) {
     if (IsUnlimitedGeneratorSpec(spec)) {
-      // Its layouts are built per episode; one now checks the entry and sizes ORCA's scratch.
-      ExpandGeneratorRange(spec);
+      // Its layouts are built per episode; one now checks the entry (kind, size) and sizes
+      // ORCA's scratch.
       SceneWorld probe = BuildWorld(UnlimitedLayoutSpec(spec, config_.env.seed, 0), true);
       obstacles_.Add(probe.obstacles);
       if (!first.map) first = std::move(probe);

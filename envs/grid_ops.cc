@@ -48,6 +48,27 @@ void SquaredDistance1D(const double* f, int n, double* d, int* v, double* z) {
   }
 }
 
+// Per cell, the distance in cells to the nearest source in its own column, found by a sweep
+// each way; `cap` where there is none within cap - 1.
+std::vector<int> ColumnSourceDistances(int width, int height, const std::vector<uint8_t>& is_source,
+                                       int cap) {
+  std::vector<int> col(size_t(width) * height, cap), last(size_t(width), -1);
+  for (int cy = 0; cy < height; ++cy)
+    for (int cx = 0; cx < width; ++cx) {
+      const size_t i = size_t(cy) * width + cx;
+      if (is_source[i]) last[size_t(cx)] = cy;
+      if (last[size_t(cx)] >= 0) col[i] = std::min(cap, cy - last[size_t(cx)]);
+    }
+  std::fill(last.begin(), last.end(), -1);
+  for (int cy = height - 1; cy >= 0; --cy)
+    for (int cx = 0; cx < width; ++cx) {
+      const size_t i = size_t(cy) * width + cx;
+      if (is_source[i]) last[size_t(cx)] = cy;
+      if (last[size_t(cx)] >= 0) col[i] = std::min(col[i], last[size_t(cx)] - cy);
+    }
+  return col;
+}
+
 }  // namespace
 
 std::vector<double> SquaredDistanceTransformCells(int width, int height,
@@ -60,31 +81,10 @@ std::vector<double> SquaredDistanceTransformCells(int width, int height,
   std::vector<double> f(longest), z(longest + 1);
   std::vector<int> v(longest);
   // Columns first (along y): over a 0/inf column the lower envelope is the squared distance
-  // to the nearest source, found by a sweep each way (exact, as the general pass would give).
-  std::vector<int> last(size_t(width), -1);  // the nearest source above, per column
-  for (int cy = 0; cy < height; ++cy) {
-    const uint8_t* src = is_source.data() + size_t(cy) * width;
-    double* row = out.data() + size_t(cy) * width;
-    for (int cx = 0; cx < width; ++cx) {
-      if (src[cx]) last[size_t(cx)] = cy;
-      if (last[size_t(cx)] >= 0) {
-        const double dy = cy - last[size_t(cx)];
-        row[cx] = dy * dy;
-      }
-    }
-  }
-  std::fill(last.begin(), last.end(), -1);  // now the nearest source below
-  for (int cy = height - 1; cy >= 0; --cy) {
-    const uint8_t* src = is_source.data() + size_t(cy) * width;
-    double* row = out.data() + size_t(cy) * width;
-    for (int cx = 0; cx < width; ++cx) {
-      if (src[cx]) last[size_t(cx)] = cy;
-      if (last[size_t(cx)] >= 0) {
-        const double dy = last[size_t(cx)] - cy;
-        row[cx] = std::min(row[cx], dy * dy);
-      }
-    }
-  }
+  // to the nearest source in the column (exact, as the general pass would give).
+  const std::vector<int> col = ColumnSourceDistances(width, height, is_source, height);
+  for (size_t i = 0; i < n; ++i)
+    if (col[i] < height) out[i] = double(col[i]) * col[i];
   // Then rows (along x) over the column result.
   for (int cy = 0; cy < height; ++cy) {
     double* row = out.data() + size_t(cy) * width;
@@ -99,38 +99,25 @@ std::vector<uint8_t> NearSource(int width, int height, const std::vector<uint8_t
   const size_t n = size_t(width) * height;
   std::vector<uint8_t> near(n, 0);
   if (n == 0 || !(limit_sq >= 0)) return near;
-  const int reach = int(std::floor(std::sqrt(limit_sq)));
-  // half[dy]: the widest |dx| with dx^2 + dy^2 <= limit_sq, in whole cells (exactly).
+  // reach: the largest whole dy with dy^2 <= limit_sq; half[dy]: the widest |dx| with
+  // dx^2 + dy^2 <= limit_sq (both exactly, whatever sqrt rounds to).
+  auto widest = [&](double room) {
+    int k = int(std::floor(std::sqrt(room)));
+    while (k > 0 && double(k) * k > room) --k;
+    while (double(k + 1) * (k + 1) <= room) ++k;
+    return k;
+  };
+  const int reach = widest(limit_sq);
   std::vector<int> half(size_t(reach) + 1);
-  for (int dy = 0; dy <= reach; ++dy) {
-    int h = int(std::floor(std::sqrt(std::max(0.0, limit_sq - double(dy) * dy))));
-    while (h > 0 && double(h) * h + double(dy) * dy > limit_sq) --h;
-    while (double(h + 1) * (h + 1) + double(dy) * dy <= limit_sq) ++h;
-    half[size_t(dy)] = double(dy) * dy <= limit_sq ? h : -1;
-  }
-  // The distance to the nearest source in the cell's column, up and down (reach + 1: beyond).
-  const int beyond = reach + 1;
-  std::vector<int> col(n, beyond), last(size_t(width), -beyond - 1);
-  for (int cy = 0; cy < height; ++cy)
-    for (int cx = 0; cx < width; ++cx) {
-      const size_t i = size_t(cy) * width + cx;
-      if (is_source[i]) last[size_t(cx)] = cy;
-      col[i] = std::min(beyond, cy - last[size_t(cx)]);
-    }
-  std::fill(last.begin(), last.end(), height + beyond + 1);
-  for (int cy = height - 1; cy >= 0; --cy)
-    for (int cx = 0; cx < width; ++cx) {
-      const size_t i = size_t(cy) * width + cx;
-      if (is_source[i]) last[size_t(cx)] = cy;
-      col[i] = std::min(col[i], last[size_t(cx)] - cy);
-    }
-  // Along each row, a column point dy away covers the span of x within half[dy] of it.
+  for (int dy = 0; dy <= reach; ++dy) half[size_t(dy)] = widest(limit_sq - double(dy) * dy);
+  const std::vector<int> col = ColumnSourceDistances(width, height, is_source, reach + 1);
+  // Along each row, a column point dy <= reach away covers the span of x within half[dy] of it.
   std::vector<int> cover(size_t(width) + 1);
   for (int cy = 0; cy < height; ++cy) {
     std::fill(cover.begin(), cover.end(), 0);
     const int* c = col.data() + size_t(cy) * width;
     for (int cx = 0; cx < width; ++cx) {
-      if (c[cx] > reach || half[size_t(c[cx])] < 0) continue;
+      if (c[cx] > reach) continue;
       const int h = half[size_t(c[cx])];
       ++cover[size_t(std::max(0, cx - h))];
       --cover[size_t(std::min(width, cx + h + 1))];
